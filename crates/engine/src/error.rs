@@ -1,0 +1,58 @@
+//! Typed errors of the engine. Each carries the file, field and value it is about.
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// A scene that cannot be read, parsed or accepted.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SceneError {
+    #[error("{file}: cannot read the scene: {reason}")]
+    Read { file: String, reason: String },
+    #[error("{file}: not valid TOML: {reason}")]
+    Syntax { file: String, reason: String },
+    #[error("{file}: unknown field `{field}`; accepted here: {accepted}")]
+    UnknownField { file: String, field: String, accepted: String },
+    #[error("{file}: wrong type: {reason}")]
+    Type { file: String, reason: String },
+    #[error("{file}: field `{field}` = {value} is not accepted; expected {accepted}")]
+    Invalid { file: String, field: String, value: String, accepted: String },
+}
+
+/// A scene that parses but must not be run (pre-flight refusal).
+#[derive(Debug, Error, Clone, PartialEq, Serialize, Deserialize)]
+#[error("refused by the pre-flight: {reason}\n  fix: {fix}")]
+pub struct Refusal {
+    pub reason: String,
+    pub fix: String,
+}
+
+/// A run that went wrong while stepping: the state is not trustworthy from here on.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum RunError {
+    #[error(
+        "non-finite state at step {step} (t = {time_s:.6} s): disk {disk} has position ({x}, {y}); \
+         likely cause: time step too large for the contact stiffness or the cover spring"
+    )]
+    NonFinite { step: u64, time_s: f64, disk: usize, x: f64, y: f64 },
+    #[error(
+        "overlap beyond d/4 at step {step} (t = {time_s:.6} s): disks {i} and {j} overlap by \
+         {overlap_d:.3} d (limit 0.25 d); likely cause: a load too large for the contact \
+         stiffness (raise Y or k_n, or lower g or the cover mass) or a time step too large"
+    )]
+    Overlap { step: u64, time_s: f64, i: usize, j: usize, overlap_d: f64 },
+    #[error("the packing does not match this scene: {reason}")]
+    Packing { reason: String },
+    #[error("stopped by the output sink: {reason}")]
+    Sink { reason: String },
+}
+
+/// Any engine failure.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum EngineError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Refused(#[from] Refusal),
+    #[error(transparent)]
+    Run(#[from] RunError),
+}

@@ -1,0 +1,443 @@
+//! Velocity Verlet (the scheme of LAMMPS `nve/sphere`): symplectic and time-reversible for the
+//! conservative part, so the energy of an undamped system does not drift (tested).
+//!
+//! `Engine::step` reads as the loop it is: half-kick → drift → neighbour update → forces
+//! (contacts, body forces, cover and drive) → half-kick → guard.
+
+use crate::error::RunError;
+use crate::law::{Cohesion, ContactLaw, Drive, Friction, Gravity, Model, Rotation};
+use crate::neighbor::NeighborList;
+use crate::sink::{Flow, Sample, Sink};
+use crate::world::World;
+
+/// A world, its neighbour list and its clock.
+#[derive(Clone, Debug)]
+pub struct Engine {
+    pub world: World,
+    pub neighbors: NeighborList,
+    /// Time step (s).
+    pub dt: f64,
+    /// Steps since the clock's origin (the start of the drive): t = step · dt, never accumulated.
+    pub step: u64,
+    /// Extra viscous damping on mobile disks (g/s); only the preparation uses it.
+    pub viscous: f64,
+    /// Overlap guard, as a fraction of the pair's mean diameter (paper: d/4).
+    pub overlap_limit: f64,
+    /// Largest overlap seen since the last reset (fraction of the pair's mean diameter).
+    pub max_overlap: f64,
+    forces_current: bool,
+}
+
+impl Engine {
+    pub fn new(world: World, dt: f64, skin: f64, bond_range: f64) -> Engine {
+        Engine {
+            world,
+            neighbors: NeighborList::new(skin, bond_range),
+            dt,
+            step: 0,
+            viscous: 0.0,
+            overlap_limit: 0.25,
+            max_overlap: 0.0,
+            forces_current: false,
+        }
+    }
+
+    /// Time since the clock's origin (s).
+    #[inline]
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.dt
+    }
+
+    /// Restart the clock (the drive's t = 0) with the cover's tether at its current x.
+    pub fn reset_clock(&mut self) {
+        self.step = 0;
+        if let Some(c) = &mut self.world.cover {
+            c.x0 = c.x;
+        }
+        self.forces_current = false;
+    }
+
+    /// Forces must be recomputed before the next step (after changing the model or the state).
+    pub fn invalidate(&mut self) {
+        self.forces_current = false;
+    }
+
+    /// Run `steps` steps, sending a row to `sink` every `sample_every` steps. Returns the steps
+    /// taken (fewer if the sink stopped the run).
+    pub fn run<L, F, C, R, G, D, S>(
+        &mut self,
+        m: &Model<L, F, C, R, G, D>,
+        steps: u64,
+        sample_every: u64,
+        sink: &mut S,
+    ) -> Result<u64, RunError>
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        R: Rotation,
+        G: Gravity,
+        D: Drive,
+        S: Sink + ?Sized,
+    {
+        let io = |e: std::io::Error| RunError::Sink { reason: e.to_string() };
+        let every = sample_every.max(1);
+        if !self.forces_current {
+            self.refresh_neighbors()?;
+            self.forces(m)?;
+        }
+        let (mut sum_fx, mut sum_fy, mut n_acc) = (0.0, 0.0, 0u64);
+        for k in 1..=steps {
+            self.step_once(m)?;
+            if let Some(c) = &self.world.cover {
+                sum_fx += c.fx_grains;
+                sum_fy += c.fy_grains;
+            }
+            n_acc += 1;
+            if k % every == 0 {
+                let c = self.world.cover.as_ref();
+                let s = Sample {
+                    step: self.step,
+                    t_s: self.time(),
+                    f_res_dyn: -sum_fx / n_acc as f64,
+                    f_y_dyn: sum_fy / n_acc as f64,
+                    f_spring_dyn: c.map_or(0.0, |c| c.f_drive),
+                    x_cover_cm: c.map_or(0.0, |c| c.x),
+                    y_cover_cm: c.map_or(0.0, |c| c.y),
+                    vx_cover_cm_s: c.map_or(0.0, |c| c.vx),
+                };
+                (sum_fx, sum_fy, n_acc) = (0.0, 0.0, 0);
+                if sink.record(&s).map_err(io)? == Flow::Stop {
+                    return Ok(k);
+                }
+            }
+        }
+        Ok(steps)
+    }
+
+    /// One velocity-Verlet step.
+    #[inline]
+    pub fn step_once<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        R: Rotation,
+        G: Gravity,
+        D: Drive,
+    {
+        let dt = self.dt;
+        self.half_kick(m, 0.5 * dt);
+        self.drift(m, dt);
+        if self.neighbors.needs_rebuild(&self.world) {
+            self.refresh_neighbors()?;
+        }
+        self.forces(m)?;
+        self.half_kick(m, 0.5 * dt);
+        Ok(())
+    }
+
+    fn refresh_neighbors(&mut self) -> Result<(), RunError> {
+        self.neighbors.rebuild(&self.world).map_err(|disk| RunError::NonFinite {
+            step: self.step,
+            time_s: self.time(),
+            disk,
+            x: self.world.x[disk],
+            y: self.world.y[disk],
+        })
+    }
+
+    /// v += a h (and ω += τ/I h) for the mobile disks; the cover's free directions likewise.
+    #[inline]
+    fn half_kick<L, F, C, R, G, D: Drive>(&mut self, m: &Model<L, F, C, R, G, D>, h: f64)
+    where
+        R: Rotation,
+        G: Gravity,
+    {
+        let w = &mut self.world;
+        let n = w.n_mobile;
+        for i in 0..n {
+            let a = w.inv_mass[i] * h;
+            w.vx[i] += w.fx[i] * a;
+            w.vy[i] += w.fy[i] * a;
+        }
+        if R::ON {
+            for i in 0..n {
+                // I = m r²/2 (paper eq. 5; a disk).
+                let inv_i = 2.0 * w.inv_mass[i] / (w.radius[i] * w.radius[i]);
+                w.omega[i] += w.torque[i] * inv_i * h;
+            }
+        }
+        if let Some(c) = &mut w.cover {
+            let weight = if G::ON { c.mass * m.gravity.g() } else { 0.0 };
+            c.vy += (c.fy_grains - weight) / c.mass * h;
+            if D::SPRING {
+                c.vx += (c.fx_grains + c.f_drive) / c.mass * h;
+            }
+        }
+    }
+
+    /// x += v dt; the clock advances; a constant-velocity cover is placed exactly at x₀ + X(t).
+    #[inline]
+    fn drift<L, F, C, R, G, D: Drive>(&mut self, m: &Model<L, F, C, R, G, D>, dt: f64) {
+        let w = &mut self.world;
+        let len = w.length;
+        for i in 0..w.n_mobile {
+            let mut x = w.x[i] + w.vx[i] * dt;
+            if x >= len {
+                x -= len;
+            } else if x < 0.0 {
+                x += len;
+            }
+            w.x[i] = x;
+            w.y[i] += w.vy[i] * dt;
+        }
+        self.step += 1;
+        let t = self.step as f64 * dt;
+        if let Some(c) = &mut w.cover {
+            c.y += c.vy * dt;
+            if D::SPRING {
+                c.x += c.vx * dt;
+            } else {
+                let (dx, v) = m.drive.profile().at(t);
+                c.x = c.x0 + dx;
+                c.vx = v;
+            }
+        }
+        w.place_cover_disks();
+    }
+
+    /// All forces at the current positions: contacts, gravity, extra damping, cover and drive.
+    fn forces<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        R: Rotation,
+        G: Gravity,
+        D: Drive,
+    {
+        let worst = self.contacts(m);
+        self.max_overlap = self.max_overlap.max(worst);
+        if worst > self.overlap_limit {
+            return Err(self.overlap_error());
+        }
+        let w = &mut self.world;
+        if G::ON {
+            let g = m.gravity.g();
+            for i in 0..w.n_mobile {
+                w.fy[i] -= w.mass[i] * g;
+            }
+        }
+        if self.viscous > 0.0 {
+            for i in 0..w.n_mobile {
+                w.fx[i] -= self.viscous * w.vx[i];
+                w.fy[i] -= self.viscous * w.vy[i];
+            }
+        }
+        let t = self.step as f64 * self.dt;
+        let range = w.cover_range();
+        if let Some(c) = &mut w.cover {
+            let (fx, fy) = range.fold((0.0, 0.0), |(a, b), i| (a + w.fx[i], b + w.fy[i]));
+            c.fx_grains = fx;
+            c.fy_grains = fy;
+            if self.viscous > 0.0 {
+                c.fy_grains -= self.viscous * c.offsets.len() as f64 * c.vy;
+            }
+            c.f_drive = if D::SPRING {
+                // PHYSICS.md §2.7: M_c ẍ = F_x + K_c (x₀ + X(t) − x).
+                let (dx, _) = m.drive.profile().at(t);
+                m.drive.kc() * (c.x0 + dx - c.x)
+            } else {
+                -fx
+            };
+        }
+        self.forces_current = true;
+        Ok(())
+    }
+
+    /// The pair loop (paper eqs. 1–6, PHYSICS.md §2.1–2.5). Returns the largest overlap / d̄.
+    #[inline]
+    fn contacts<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> f64
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        R: Rotation,
+    {
+        let dt = self.dt;
+        let w = &mut self.world;
+        let nl = &mut self.neighbors;
+        w.fx.iter_mut().for_each(|f| *f = 0.0);
+        w.fy.iter_mut().for_each(|f| *f = 0.0);
+        if R::ON {
+            w.torque.iter_mut().for_each(|t| *t = 0.0);
+        }
+        let len = w.length;
+        let (x, y, vx, vy, om, rad, invm) = (&w.x, &w.y, &w.vx, &w.vy, &w.omega, &w.radius, &w.inv_mass);
+        let (fxs, fys, tqs) = (&mut w.fx, &mut w.fy, &mut w.torque);
+        let mu = m.friction.mu();
+        let mut worst = 0.0f64;
+        for k in 0..nl.pi.len() {
+            let i = nl.pi[k] as usize;
+            let j = nl.pj[k] as usize;
+            let dx = crate::world::wrap(x[i] - x[j], len);
+            let dy = y[i] - y[j];
+            let rsq = dx * dx + dy * dy;
+            let rsum = rad[i] + rad[j];
+            let touching = rsq < rsum * rsum;
+            if !touching {
+                // Contact lost: the tangential spring is reset (paper, below eq. 4).
+                if F::ON {
+                    nl.shear_x[k] = 0.0;
+                    nl.shear_y[k] = 0.0;
+                }
+                if C::ON && nl.bonded[k] {
+                    let range = m.cohesion.range(rad[i], rad[j]);
+                    let r = rsq.sqrt();
+                    if r >= rsum + range {
+                        nl.bonded[k] = false;
+                    } else {
+                        let f = m.cohesion.force(r, rsum, range) / r;
+                        fxs[i] -= f * dx;
+                        fys[i] -= f * dy;
+                        fxs[j] += f * dx;
+                        fys[j] += f * dy;
+                    }
+                }
+                continue;
+            }
+            let r = rsq.sqrt();
+            let rinv = 1.0 / r;
+            let (nx, ny) = (dx * rinv, dy * rinv); // unit normal, from j to i
+            worst = worst.max((rsum - r) / rsum);
+            let vrx = vx[i] - vx[j];
+            let vry = vy[i] - vy[j];
+            let vn = vrx * nx + vry * ny;
+            let meff = 1.0 / (invm[i] + invm[j]);
+            let (f_spring, c_n) = m.law.normal(r, rsum, meff);
+            // Normal force along n (repulsive > 0): spring minus dashpot (eq. 1).
+            let mut fn_ = f_spring - c_n * vn;
+            let mut fx = fn_ * nx;
+            let mut fy = fn_ * ny;
+            if C::ON && i < w.n_mobile && j < w.n_mobile {
+                // Grain–grain bond forms at touch (PHYSICS.md §2.5).
+                nl.bonded[k] = true;
+                let range = m.cohesion.range(rad[i], rad[j]);
+                let fc = m.cohesion.force(r, rsum, range);
+                fx -= fc * nx;
+                fy -= fc * ny;
+                fn_ -= fc;
+            }
+            if F::ON {
+                // Relative tangential velocity at the contact, with rotation (eqs. 3–5).
+                let mut vtx = vrx - vn * nx;
+                let mut vty = vry - vn * ny;
+                if R::ON {
+                    let wr = rad[i] * om[i] + rad[j] * om[j];
+                    vtx += ny * wr;
+                    vty -= nx * wr;
+                }
+                // Cundall–Strack spring: integrate the elongation, keep it in the tangent plane.
+                let mut sx = nl.shear_x[k] + vtx * dt;
+                let mut sy = nl.shear_y[k] + vty * dt;
+                let shr_mag2 = sx * sx + sy * sy;
+                let rsht = sx * nx + sy * ny;
+                sx -= rsht * nx;
+                sy -= rsht * ny;
+                let (kt, c_t) = m.law.tangential(r, rsum, meff);
+                let mut fsx = -(kt * sx + c_t * vtx);
+                let mut fsy = -(kt * sy + c_t * vty);
+                let fs = (fsx * fsx + fsy * fsy).sqrt();
+                let cap = mu * fn_.abs();
+                if fs > cap {
+                    // Coulomb: |f_t| ≤ μ|f_n|; the spring slips to the length that gives the cap.
+                    if shr_mag2 != 0.0 {
+                        let ratio = cap / fs;
+                        let ct = c_t / kt;
+                        sx = ratio * (sx + ct * vtx) - ct * vtx;
+                        sy = ratio * (sy + ct * vty) - ct * vty;
+                        fsx *= ratio;
+                        fsy *= ratio;
+                    } else {
+                        fsx = 0.0;
+                        fsy = 0.0;
+                    }
+                }
+                nl.shear_x[k] = sx;
+                nl.shear_y[k] = sy;
+                fx += fsx;
+                fy += fsy;
+                if R::ON {
+                    let tor = nx * fsy - ny * fsx;
+                    tqs[i] -= rad[i] * tor;
+                    tqs[j] -= rad[j] * tor;
+                }
+            }
+            fxs[i] += fx;
+            fys[i] += fy;
+            fxs[j] -= fx;
+            fys[j] -= fy;
+        }
+        worst
+    }
+
+    fn overlap_error(&self) -> RunError {
+        let w = &self.world;
+        let nl = &self.neighbors;
+        let (mut best, mut bi, mut bj) = (0.0, 0, 0);
+        for k in 0..nl.pi.len() {
+            let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
+            let dx = w.wrap_dx(w.x[i] - w.x[j]);
+            let dy = w.y[i] - w.y[j];
+            let rsum = w.radius[i] + w.radius[j];
+            let o = (rsum - (dx * dx + dy * dy).sqrt()) / rsum;
+            if o > best {
+                (best, bi, bj) = (o, i, j);
+            }
+        }
+        RunError::Overlap { step: self.step, time_s: self.time(), i: bi, j: bj, overlap_d: best }
+    }
+
+    /// Total mechanical energy (erg): kinetic + normal springs + tangential springs + bonds +
+    /// gravity. Exact for conservative models; with damping it can only decrease.
+    pub fn energy<L, F, C, R, G, D>(&self, m: &Model<L, F, C, R, G, D>) -> f64
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        G: Gravity,
+    {
+        let w = &self.world;
+        let nl = &self.neighbors;
+        let mut e = w.kinetic_energy();
+        for k in 0..nl.pi.len() {
+            let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
+            let dx = w.wrap_dx(w.x[i] - w.x[j]);
+            let dy = w.y[i] - w.y[j];
+            let r = (dx * dx + dy * dy).sqrt();
+            let rsum = w.radius[i] + w.radius[j];
+            if r < rsum {
+                e += m.law.normal_energy(r, rsum);
+                if F::ON {
+                    let meff = 1.0 / (w.inv_mass[i] + w.inv_mass[j]);
+                    let (kt, _) = m.law.tangential(r, rsum, meff);
+                    e += 0.5 * kt * (nl.shear_x[k].powi(2) + nl.shear_y[k].powi(2));
+                }
+            }
+            if C::ON && nl.bonded[k] {
+                e += m.cohesion.energy(r, rsum, m.cohesion.range(w.radius[i], w.radius[j]));
+            }
+        }
+        if G::ON {
+            let g = m.gravity.g();
+            for i in 0..w.n_mobile {
+                e += w.mass[i] * g * w.y[i];
+            }
+            if let Some(c) = &w.cover {
+                e += c.mass * g * c.y;
+            }
+        }
+        e
+    }
+}

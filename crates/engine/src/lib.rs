@@ -1,0 +1,131 @@
+//! # slipmap-engine
+//!
+//! The sheared two-dimensional disk cell of Pozo & Olivi-Tran: 720 mobile disks between a frozen
+//! bottom row and a cover that moves as one translating body (optionally with blades), driven at
+//! constant velocity or through a spring K_c. This crate's one job is to simulate that cell right
+//! and reproducibly; it never prints.
+//!
+//! The flow is parse → validate → plan → prepare → run:
+//!
+//! - [`Scene`]: a TOML scene over a built-in preset (`paper`, `paper-literal`, `anchor`), every
+//!   field with its unit; unknown or out-of-range fields are [`SceneError`]s.
+//! - [`Plan`]: the pre-flight ([`Preflight`]: overlap estimates, contact time, dt, steps, cost);
+//!   a scene whose static overlap would exceed d/4 is a [`Refusal`].
+//! - [`prepare`] makes the [`Packing`] (deterministic from the seed; reusable across drives,
+//!   keyed by [`packing_key`]).
+//! - [`shear`] runs the drive and pushes [`Sample`] rows into a [`Sink`].
+//!
+//! Contact laws and effects ([`law`]) are small types chosen once per scene by [`law::dispatch`];
+//! the Verlet step ([`Engine::step_once`]) is monomorphised over them, so an effect that is off is
+//! not in the compiled step.
+//!
+//! ```
+//! use slipmap_engine::{prepare, shear, Plan, Scene, SignalBuffer};
+//!
+//! // A tiny, quick scene: 40 grains, half a second of preparation, 0.05 s of shear.
+//! let scene = Scene::from_toml_str(r#"
+//!     preset = "anchor"
+//!     [cell]
+//!     mobile_disks = 40
+//!     disks_per_row = 10
+//!     [packing]
+//!     settle_s = 0.2
+//!     relax_s = 0.05
+//!     cover_settle_s = 0.1
+//!     [drive]
+//!     kc_g_s2 = "inf"
+//!     rate_d_s = 2.0
+//!     [run]
+//!     duration_s = 0.05
+//! "#, "example").unwrap();
+//! let plan = Plan::new(&scene, None).unwrap();
+//! let packing = prepare(&plan).unwrap();
+//! let mut signal = SignalBuffer::default();
+//! let outcome = shear(&plan, &packing, &mut signal).unwrap();
+//! assert_eq!(outcome.steps, plan.preflight.shear_steps);
+//! assert!(signal.rows.iter().all(|s| s.f_res_dyn.is_finite()));
+//! ```
+
+pub mod error;
+pub mod integrator;
+pub mod law;
+pub mod neighbor;
+pub mod packing;
+pub mod plan;
+pub mod scene;
+pub mod sink;
+pub mod world;
+
+pub use error::{EngineError, Refusal, RunError, SceneError};
+pub use integrator::Engine;
+pub use packing::{engine_from_packing, packing_key, prepare, Packing};
+
+pub use plan::{preflight, Plan, Preflight};
+pub use scene::{Scene, Stiffness};
+pub use sink::{CsvSink, Flow, NullSink, Sample, SignalBuffer, Sink, Tee, SIGNAL_HEADER};
+pub use world::{Disk, DiskKind, World};
+
+use law::{dispatch, Cohesion, ContactLaw, Drive, Friction, Gravity, Model, ModelVisitor, Rotation};
+use serde::{Deserialize, Serialize};
+
+/// Engine version: part of every packing key and cell hash, so a new engine never reuses old results.
+pub const ENGINE_VERSION: &str = concat!("slipmap-engine ", env!("CARGO_PKG_VERSION"));
+
+/// What a shear run did.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// Shear steps taken.
+    pub steps: u64,
+    /// Simulated shear time (s).
+    pub sim_time_s: f64,
+    /// True when the sink stopped the run before the planned steps.
+    pub stopped_early: bool,
+    /// Largest overlap seen during the shear (d).
+    pub max_overlap_d: f64,
+    /// Neighbour-list rebuilds during the shear.
+    pub neighbor_builds: u64,
+}
+
+struct Shear<'a, S: Sink + ?Sized> {
+    engine: &'a mut Engine,
+    steps: u64,
+    every: u64,
+    sink: &'a mut S,
+}
+
+impl<S: Sink + ?Sized> ModelVisitor for Shear<'_, S> {
+    type Out = Result<u64, RunError>;
+    fn visit<L: ContactLaw, F: Friction, C: Cohesion, R: Rotation, G: Gravity, D: Drive>(
+        self,
+        m: Model<L, F, C, R, G, D>,
+    ) -> Self::Out {
+        self.engine.run(&m, self.steps, self.every, self.sink)
+    }
+}
+
+/// Shear `packing` as `plan` says, pushing rows into `sink`.
+pub fn shear<S: Sink + ?Sized>(plan: &Plan, packing: &Packing, sink: &mut S) -> Result<Outcome, RunError> {
+    let mut engine = engine_from_packing(plan, packing)?;
+    shear_engine(plan, &mut engine, sink)
+}
+
+/// Shear an engine already at the start of the drive (see [`engine_from_packing`]).
+pub fn shear_engine<S: Sink + ?Sized>(plan: &Plan, engine: &mut Engine, sink: &mut S) -> Result<Outcome, RunError> {
+    let pf = &plan.preflight;
+    let io = |e: std::io::Error| RunError::Sink { reason: e.to_string() };
+    sink.begin(pf.dt_s, pf.sample_every, pf.shear_steps).map_err(io)?;
+    engine.max_overlap = 0.0;
+    let builds0 = engine.neighbors.builds;
+    let steps = dispatch(
+        &plan.shear_model(),
+        Shear { engine, steps: pf.shear_steps, every: pf.sample_every, sink },
+    )?;
+    sink.finish().map_err(io)?;
+    Ok(Outcome {
+        steps,
+        sim_time_s: steps as f64 * pf.dt_s,
+        stopped_early: steps < pf.shear_steps,
+        max_overlap_d: engine.max_overlap,
+        neighbor_builds: engine.neighbors.builds - builds0,
+    })
+}

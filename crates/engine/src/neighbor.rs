@@ -1,0 +1,212 @@
+//! Half Verlet neighbour list built from a cell list, with the contact history in flat arrays.
+//!
+//! Pairs (i, j) have i < j and i mobile, sorted by (i, j). The list holds every pair closer than
+//! `cutoff = r_i + r_j + bond range + skin` at build time; it is rebuilt when any disk has moved
+//! more than skin/2 since (so no pair can come into range unseen). The tangential spring and the
+//! cohesion bond live in arrays parallel to the pairs and are carried to the new list by a merge
+//! of the two sorted lists: history survives rebuilds and the periodic wrap (the pair keeps its
+//! indices; its separation is always the minimum image).
+
+use crate::world::World;
+
+/// Pairs and their history.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NeighborList {
+    pub pi: Vec<u32>,
+    pub pj: Vec<u32>,
+    /// Tangential spring (Cundall–Strack elongation vector, cm), paper eqs. 3–4.
+    pub shear_x: Vec<f64>,
+    pub shear_y: Vec<f64>,
+    /// Cohesion bond present (PHYSICS.md §2.5).
+    pub bonded: Vec<bool>,
+    /// Positions at the last build, for the displacement check.
+    x_built: Vec<f64>,
+    y_built: Vec<f64>,
+    /// Skin (cm) and the extra range beyond contact (bond range, cm).
+    pub skin: f64,
+    pub extra: f64,
+    pub builds: u64,
+    // Scratch, kept to avoid allocating on rebuild.
+    cell_start: Vec<u32>,
+    cell_disks: Vec<u32>,
+    scratch_j: Vec<u32>,
+    new_pi: Vec<u32>,
+    new_pj: Vec<u32>,
+}
+
+impl NeighborList {
+    pub fn new(skin: f64, extra: f64) -> NeighborList {
+        NeighborList { skin, extra, ..Default::default() }
+    }
+
+    pub fn len(&self) -> usize {
+        self.pi.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pi.is_empty()
+    }
+
+    /// True when some disk has moved more than skin/2 since the last build, or a position is
+    /// not finite (NaN compares false, so it triggers a rebuild, where it is reported).
+    #[inline]
+    pub fn needs_rebuild(&self, w: &World) -> bool {
+        if self.x_built.len() != w.len() {
+            return true;
+        }
+        let lim = 0.25 * self.skin * self.skin;
+        for i in 0..w.len() {
+            let dx = w.wrap_dx(w.x[i] - self.x_built[i]);
+            let dy = w.y[i] - self.y_built[i];
+            if !(dx * dx + dy * dy <= lim) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Rebuild from a cell list, keeping the history of pairs that persist.
+    /// Returns the index of a disk with a non-finite position, if any (nothing is built then).
+    pub fn rebuild(&mut self, w: &World) -> Result<(), usize> {
+        if let Some(bad) = (0..w.len()).find(|&i| !(w.x[i].is_finite() && w.y[i].is_finite())) {
+            return Err(bad);
+        }
+        let rmax = w.radius.iter().cloned().fold(0.0, f64::max);
+        let cutoff = 2.0 * rmax + self.extra + self.skin;
+        self.new_pi.clear();
+        self.new_pj.clear();
+        let ncx = (w.length / cutoff).floor() as usize;
+        if ncx < 3 || w.len() < 64 {
+            self.candidates_brute(w);
+        } else {
+            self.candidates_cells(w, ncx, cutoff);
+        }
+        self.carry_history();
+        self.x_built.clear();
+        self.x_built.extend_from_slice(&w.x);
+        self.y_built.clear();
+        self.y_built.extend_from_slice(&w.y);
+        self.builds += 1;
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn within(&self, w: &World, i: usize, j: usize) -> bool {
+        let dx = w.wrap_dx(w.x[i] - w.x[j]);
+        let dy = w.y[i] - w.y[j];
+        let c = w.radius[i] + w.radius[j] + self.extra + self.skin;
+        dx * dx + dy * dy < c * c
+    }
+
+    fn candidates_brute(&mut self, w: &World) {
+        for i in 0..w.n_mobile {
+            for j in i + 1..w.len() {
+                if self.within(w, i, j) {
+                    self.new_pi.push(i as u32);
+                    self.new_pj.push(j as u32);
+                }
+            }
+        }
+    }
+
+    fn candidates_cells(&mut self, w: &World, ncx: usize, cutoff: f64) {
+        let ymin = w.y.iter().cloned().fold(f64::INFINITY, f64::min);
+        let ymax = w.y.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let cw = w.length / ncx as f64;
+        let ncy = (((ymax - ymin) / cutoff).floor() as usize).max(1);
+        let ch = ((ymax - ymin) / ncy as f64).max(cutoff);
+        let cell_of = |i: usize| -> (usize, usize) {
+            let cx = ((w.x[i] / cw) as usize).min(ncx - 1);
+            let cy = (((w.y[i] - ymin) / ch) as usize).min(ncy - 1);
+            (cx, cy)
+        };
+        // Counting sort of disks into cells.
+        let ncell = ncx * ncy;
+        self.cell_start.clear();
+        self.cell_start.resize(ncell + 1, 0);
+        for i in 0..w.len() {
+            let (cx, cy) = cell_of(i);
+            self.cell_start[cy * ncx + cx + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.cell_disks.clear();
+        self.cell_disks.resize(w.len(), 0);
+        let mut fill: Vec<u32> = self.cell_start[..ncell].to_vec();
+        for i in 0..w.len() {
+            let (cx, cy) = cell_of(i);
+            let c = cy * ncx + cx;
+            self.cell_disks[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        let mut js = std::mem::take(&mut self.scratch_j);
+        for i in 0..w.n_mobile {
+            let (cx, cy) = cell_of(i);
+            js.clear();
+            for dy in -1i64..=1 {
+                let yy = cy as i64 + dy;
+                if yy < 0 || yy >= ncy as i64 {
+                    continue;
+                }
+                for dx in -1i64..=1 {
+                    let xx = (cx as i64 + dx).rem_euclid(ncx as i64) as usize;
+                    let c = yy as usize * ncx + xx;
+                    for &j in &self.cell_disks[self.cell_start[c] as usize..self.cell_start[c + 1] as usize] {
+                        if j as usize > i && self.within(w, i, j as usize) {
+                            js.push(j);
+                        }
+                    }
+                }
+            }
+            js.sort_unstable();
+            for &j in &js {
+                self.new_pi.push(i as u32);
+                self.new_pj.push(j);
+            }
+        }
+        self.scratch_j = js;
+    }
+
+    /// Move history from the old sorted pair list to the new one (merge join).
+    fn carry_history(&mut self) {
+        let n = self.new_pi.len();
+        let mut sx = vec![0.0; n];
+        let mut sy = vec![0.0; n];
+        let mut bd = vec![false; n];
+        let mut a = 0;
+        for b in 0..n {
+            let key = (self.new_pi[b], self.new_pj[b]);
+            while a < self.pi.len() && (self.pi[a], self.pj[a]) < key {
+                a += 1;
+            }
+            if a < self.pi.len() && (self.pi[a], self.pj[a]) == key {
+                sx[b] = self.shear_x[a];
+                sy[b] = self.shear_y[a];
+                bd[b] = self.bonded[a];
+            }
+        }
+        std::mem::swap(&mut self.pi, &mut self.new_pi);
+        std::mem::swap(&mut self.pj, &mut self.new_pj);
+        self.shear_x = sx;
+        self.shear_y = sy;
+        self.bonded = bd;
+    }
+
+    /// Every pair closer than the cutoff, by brute force (for tests).
+    pub fn brute_force_pairs(&self, w: &World) -> Vec<(u32, u32)> {
+        let mut v = Vec::new();
+        for i in 0..w.n_mobile {
+            for j in i + 1..w.len() {
+                if self.within(w, i, j) {
+                    v.push((i as u32, j as u32));
+                }
+            }
+        }
+        v
+    }
+
+    pub fn pairs(&self) -> Vec<(u32, u32)> {
+        self.pi.iter().copied().zip(self.pj.iter().copied()).collect()
+    }
+}

@@ -1,0 +1,307 @@
+//! `slipmap run`, `preflight`, `preset`, `export-lammps`.
+
+use std::fs;
+use std::io::{BufWriter, IsTerminal};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{anyhow, Context};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use slipmap_engine::scene::{LawKind, Protocol};
+use slipmap_engine::{
+    engine_from_packing, packing_key, prepare, shear_engine, CsvSink, Flow, Packing, Plan, Sample, Scene, Sink,
+    Stiffness, Tee, ENGINE_VERSION,
+};
+
+use crate::scene_args::SceneArgs;
+use crate::{input_error, Failure};
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Output folder: signal.csv and run.json are written there.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Reuse prepared packings from this folder (keyed by the scene without its drive).
+    #[arg(long, value_name = "DIR")]
+    pub packing_cache: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct PreflightArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct PresetArgs {
+    /// paper, paper-literal or anchor.
+    pub name: String,
+}
+
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Where to write the LAMMPS input.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
+/// `run.json`: everything needed to know what made `signal.csv`.
+#[derive(Serialize)]
+struct RunRecord<'a> {
+    status: &'a str,
+    error: Option<String>,
+    engine_version: &'a str,
+    seed: u64,
+    scene: &'a Scene,
+    preflight: &'a slipmap_engine::Preflight,
+    packing_key: String,
+    packing_from_cache: bool,
+    prepare_wall_s: f64,
+    shear_steps: u64,
+    shear_sim_time_s: f64,
+    shear_wall_s: f64,
+    steps_per_s: f64,
+    particle_steps_per_s: f64,
+    neighbor_builds: u64,
+    max_overlap_prepare_d: f64,
+    max_overlap_shear_d: f64,
+}
+
+pub fn run(a: RunArgs) -> Result<(), Failure> {
+    let scene = a.scene.scene()?;
+    let plan = Plan::new(&scene, a.scene.steps).map_err(input_error)?;
+    fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    let signal_path = a.out.join("signal.csv");
+    let partial = a.out.join("signal.csv.partial");
+    let run_json = a.out.join("run.json");
+    // A previous run's files must not be mistaken for this one's.
+    for p in [&signal_path, &run_json] {
+        if p.exists() {
+            fs::remove_file(p).with_context(|| format!("cannot remove {}", p.display()))?;
+        }
+    }
+
+    let t0 = Instant::now();
+    let (packing, from_cache) = packing_for(&plan, a.packing_cache.as_deref())?;
+    let prepare_wall = t0.elapsed().as_secs_f64();
+
+    let file = fs::File::create(&partial).with_context(|| format!("cannot write {}", partial.display()))?;
+    let mut csv = CsvSink::new(BufWriter::new(file));
+    let show = !a.quiet && std::io::stderr().is_terminal();
+    let mut progress = Progress::new(show, plan.preflight.shear_steps, plan.preflight.dt_s);
+    let mut engine = engine_from_packing(&plan, &packing)?;
+    let t1 = Instant::now();
+    let result = shear_engine(&plan, &mut engine, &mut Tee(&mut csv, &mut progress));
+    let shear_wall = t1.elapsed().as_secs_f64();
+    progress.bar.finish_and_clear();
+    drop(csv);
+
+    let (steps, builds, ov, status, error) = match &result {
+        Ok(o) => (o.steps, o.neighbor_builds, o.max_overlap_d, "complete", None),
+        Err(e) => (engine.step, 0, engine.max_overlap, "failed", Some(e.to_string())),
+    };
+    let record = RunRecord {
+        status,
+        error,
+        engine_version: ENGINE_VERSION,
+        seed: scene.packing.seed,
+        scene: &scene,
+        preflight: &plan.preflight,
+        packing_key: packing_key(&scene),
+        packing_from_cache: from_cache,
+        prepare_wall_s: prepare_wall,
+        shear_steps: steps,
+        shear_sim_time_s: steps as f64 * plan.preflight.dt_s,
+        shear_wall_s: shear_wall,
+        steps_per_s: steps as f64 / shear_wall.max(1e-9),
+        particle_steps_per_s: (steps as f64 * plan.disks() as f64) / shear_wall.max(1e-9),
+        neighbor_builds: builds,
+        max_overlap_prepare_d: packing.max_overlap_d,
+        max_overlap_shear_d: ov,
+    };
+    match result {
+        Ok(_) => {
+            fs::rename(&partial, &signal_path)?;
+            write_atomic(&run_json, &serde_json::to_vec_pretty(&record)?)?;
+            if !a.quiet {
+                eprintln!(
+                    "{}: {} steps ({:.3} s simulated) in {:.2} s, {:.3e} particle-steps/s",
+                    signal_path.display(),
+                    steps,
+                    record.shear_sim_time_s,
+                    shear_wall,
+                    record.particle_steps_per_s
+                );
+            }
+            Ok(())
+        }
+        Err(e) => {
+            // The partial signal stays under its .partial name; run.json says the run failed.
+            write_atomic(&run_json, &serde_json::to_vec_pretty(&record)?)?;
+            Err(anyhow!(e).context(format!("run stopped; partial signal left in {}", partial.display())).into())
+        }
+    }
+}
+
+/// The packing of `plan`: from the cache when it holds it, else prepared (and cached).
+fn packing_for(plan: &Plan, cache: Option<&Path>) -> Result<(Packing, bool), Failure> {
+    let key = packing_key(&plan.scene);
+    if let Some(dir) = cache {
+        let path = dir.join(format!("packing-{key}.json"));
+        if let Ok(bytes) = fs::read(&path) {
+            match serde_json::from_slice::<Packing>(&bytes) {
+                Ok(p) if p.key == key => return Ok((p, true)),
+                _ => eprintln!("warning: {} is unreadable or stale; preparing again", path.display()),
+            }
+        }
+        let p = prepare(plan)?;
+        fs::create_dir_all(dir)?;
+        write_atomic(&path, &serde_json::to_vec(&p)?)?;
+        return Ok((p, false));
+    }
+    Ok((prepare(plan)?, false))
+}
+
+/// Write then rename, so a reader never sees half a file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+    fs::rename(&tmp, path).with_context(|| format!("cannot rename to {}", path.display()))?;
+    Ok(())
+}
+
+/// Progress bar on stderr: simulated time, steps/s, ETA.
+struct Progress {
+    bar: ProgressBar,
+}
+
+impl Progress {
+    fn new(show: bool, steps: u64, dt: f64) -> Progress {
+        let bar = if show { ProgressBar::new(steps) } else { ProgressBar::hidden() };
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {msg} | {per_sec} | ETA {eta}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_message(format!("t = 0 / {:.2} s", steps as f64 * dt));
+        Progress { bar }
+    }
+}
+
+impl Sink for Progress {
+    fn record(&mut self, s: &Sample) -> std::io::Result<Flow> {
+        if s.step % 2000 < 50 {
+            self.bar.set_position(s.step);
+            let total = self.bar.length().unwrap_or(0) as f64 * (s.t_s / s.step.max(1) as f64);
+            self.bar.set_message(format!("t = {:.2} / {:.2} s", s.t_s, total));
+        }
+        Ok(Flow::Continue)
+    }
+}
+
+pub fn preflight(a: PreflightArgs) -> Result<(), Failure> {
+    let scene = a.scene.scene()?;
+    let pf = slipmap_engine::preflight(&scene, a.scene.steps);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&pf)?);
+    } else {
+        print!("{}", pf.to_text());
+    }
+    match pf.refusal {
+        Some(r) => Err(input_error(r)),
+        None => Ok(()),
+    }
+}
+
+pub fn preset(a: PresetArgs) -> Result<(), Failure> {
+    let scene = Scene::preset(&a.name).map_err(input_error)?;
+    println!("# slipmap scene: the `{}` preset, every key resolved (units in the key names).", a.name);
+    print!("{}", scene.to_toml());
+    Ok(())
+}
+
+/// The LAMMPS twin, kept in the repository; `export-lammps` sets its variables from a scene.
+const SHEARCELL_IN: &str = include_str!("../../../scripts/lammps/shearcell.in");
+
+pub fn export_lammps(a: ExportArgs) -> Result<(), Failure> {
+    let s = a.scene.scene()?;
+    let bad = |what: &str| input_error(anyhow!("export-lammps: {what} has no counterpart in the LAMMPS twin"));
+    if s.cover.blades {
+        return Err(bad("cover.blades = true"));
+    }
+    if s.cohesion.enabled {
+        return Err(bad("cohesion.enabled = true"));
+    }
+    if s.contact.law != LawKind::Hooke {
+        return Err(bad("contact.law = \"paper\" (its stiffness varies with distance; use law = \"hooke\")"));
+    }
+    let pf = slipmap_engine::preflight(&s, a.scene.steps);
+    let d = s.cell.diameter_cm;
+    let h = &s.contact.hooke;
+    // The twin derives k_n from Y and gamma_n from a restitution; give it ours exactly.
+    let meff = 0.5 * s.cell.disk_mass_g;
+    let w0 = (h.kn_g_s2 / meff).sqrt();
+    let zeta = h.gamma_n_per_s / (2.0 * w0);
+    let e = (-zeta * std::f64::consts::PI / (1.0 - zeta * zeta).sqrt()).exp();
+    let kc = match s.drive.kc_g_s2 {
+        Stiffness::Infinite => 0.0,
+        Stiffness::Finite(k) => k,
+    };
+    let vars: Vec<(&str, String)> = vec![
+        ("Kc", format!("{kc}")),
+        ("Vd", format!("{}", s.drive.rate_d_s)),
+        ("tshear", format!("{}", s.run.duration_s)),
+        ("dtfrac", format!("{}", s.numerics.dt_fraction)),
+        ("gred", format!("{}", s.cell.gravity_cm_s2)),
+        ("stiff", format!("{}", h.kn_g_s2 / (14640.0 * 2.0 * d))),
+        ("mu", format!("{}", s.contact.friction)),
+        ("muprep", format!("{}", if s.packing.protocol == Protocol::Dense { 0.0 } else { s.contact.friction })),
+        ("e", format!("{e}")),
+        ("skin", format!("{}", s.numerics.skin_d)),
+        ("nave", format!("{}", pf.sample_every)),
+        ("seed", format!("{}", s.packing.seed)),
+        ("tsettle", format!("{}", s.packing.settle_s)),
+        ("tcover", format!("{}", s.packing.cover_settle_s)),
+        ("trelax", format!("{}", s.packing.relax_s)),
+        ("visc", format!("{}", s.packing.viscous_g_s)),
+    ];
+    if s.cell.disks_per_row != 40 || s.cell.mobile_disks != 720 || s.drive.ramp_s > 0.0 {
+        return Err(bad("a cell other than 720 disks in rows of 40, or a ramped start,"));
+    }
+    let mut out = format!(
+        "# Written by `slipmap export-lammps` ({ENGINE_VERSION}) from a slipmap scene.\n\
+         # Run: OMP_NUM_THREADS=1 lmp -in {} -log log.lammps\n\
+         # Note: the LAMMPS twin uses k_t/k_n = 2/7 and gamma_t = gamma_n/2; this scene has k_t = {} g/s^2, gamma_t = {} 1/s.\n",
+        a.out.display(),
+        h.kt_g_s2,
+        h.gamma_t_per_s
+    );
+    for line in SHEARCELL_IN.lines() {
+        let set = vars.iter().find(|(name, _)| {
+            line.strip_prefix("variable ").map(|r| r.trim_start().split_whitespace().next() == Some(name)).unwrap_or(false)
+                && line.contains(" index ")
+        });
+        match set {
+            Some((name, v)) => out.push_str(&format!("variable {name:<7} index {v}\n")),
+            None => {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+    }
+    fs::write(&a.out, out).with_context(|| format!("cannot write {}", a.out.display()))?;
+    eprintln!("wrote {}", a.out.display());
+    Ok(())
+}
