@@ -535,9 +535,9 @@ fn unknown_key(origin: &Origin, path: &[&str], parent: &toml::Value) -> SceneErr
 }
 
 fn from_value(value: toml::Value, origin: &Origin) -> Result<Scene, SceneError> {
-    let scene: Scene = value.clone().try_into().map_err(|e: toml::de::Error| {
-        // serde reports the field without its section; find it ourselves for a useful message.
-        SceneError::Type { file: origin.0.clone(), reason: e.message().trim().to_string() }
+    let scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
+        let field = e.path().to_string();
+        SceneError::Type { file: origin.0.clone(), reason: format!("field `{field}`: {}", e.into_inner().message().trim()) }
     })?;
     scene.validate(&origin.0)?;
     Ok(scene)

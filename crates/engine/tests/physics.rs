@@ -1,0 +1,432 @@
+//! Physics checked against physics: analytic collisions, static loads, conservation laws, the
+//! cover's spring period, and the contracts of the neighbour list and of determinism.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use slipmap_engine::law::{
+    Cohesion, ConstantVelocity, ContactLaw, Coulomb, Friction, Frictionless, Hooke, Model, NoCohesion,
+    NoGravity, NoSpin, PaperCohesion, PaperLaw, Profile, Rotation, Spin, SpringDrive, Weight,
+};
+use slipmap_engine::neighbor::NeighborList;
+use slipmap_engine::{Disk, DiskKind, Engine, NullSink, World};
+
+const D: f64 = 0.02;
+const R: f64 = 0.01;
+const M: f64 = 2.76e-3;
+
+fn anchor_hooke() -> Hooke {
+    Hooke { kn: 585.6, kt: 167.31428571428572, gamma_n: 146.97132894451332, gamma_t: 73.48566447225666 }
+}
+
+fn disk(kind: DiskKind, x: f64, y: f64, vx: f64, vy: f64) -> Disk {
+    Disk { kind, x, y, vx, vy, omega: 0.0, radius: R, mass: M }
+}
+
+fn still() -> ConstantVelocity {
+    ConstantVelocity { profile: Profile { v: 0.0, ramp: 0.0 } }
+}
+
+fn model<L, F, C, R2, G, Dr>(law: L, friction: F, cohesion: C, rotation: R2, gravity: G, drive: Dr) -> Model<L, F, C, R2, G, Dr> {
+    Model { law, friction, cohesion, rotation, gravity, drive }
+}
+
+/// Analytic linear spring-dashpot impact: (restitution, contact time).
+fn analytic(kn: f64, gamma_n: f64, meff: f64) -> (f64, f64) {
+    let w0 = (kn / meff).sqrt();
+    let zeta = gamma_n / (2.0 * w0); // damping force m_eff γ_n v
+    let wd = w0 * (1.0 - zeta * zeta).sqrt();
+    ((-zeta * w0 * std::f64::consts::PI / wd).exp(), std::f64::consts::PI / wd)
+}
+
+/// Run an impact between disk 0 and `other`, measuring the contact time by interpolating the
+/// gap's zero crossings between steps, and the restitution from the normal velocities.
+fn impact<L: ContactLaw>(law: L, disks: &[Disk], normal: (f64, f64), steps: u64, dt: f64) -> (f64, f64, f64) {
+    let mut e = Engine::new(World::new(1.0, disks, 1.0), dt, 0.2 * D, 0.0);
+    let m = model(law, Coulomb { mu: 0.5 }, NoCohesion, Spin, NoGravity, still());
+    let gap = |e: &Engine| {
+        let w = &e.world;
+        let dx = w.x[0] - w.x[1];
+        let dy = w.y[0] - w.y[1];
+        (dx * dx + dy * dy).sqrt() - 2.0 * R
+    };
+    let vrel = |e: &Engine| {
+        let w = &e.world;
+        let vb = if w.n_mobile > 1 { (w.vx[1], w.vy[1]) } else { (0.0, 0.0) };
+        (w.vx[0] - vb.0) * normal.0 + (w.vy[0] - vb.1) * normal.1
+    };
+    let v_in = vrel(&e);
+    let (mut t_in, mut t_out) = (None, None);
+    let mut prev = gap(&e);
+    for k in 1..=steps {
+        e.run(&m, 1, u64::MAX, &mut NullSink).unwrap();
+        let g = gap(&e);
+        let t = k as f64 * dt;
+        if prev >= 0.0 && g < 0.0 && t_in.is_none() {
+            t_in = Some(t - dt * g / (g - prev));
+        }
+        if prev < 0.0 && g >= 0.0 && t_in.is_some() && t_out.is_none() {
+            t_out = Some(t - dt * g / (g - prev));
+        }
+        prev = g;
+    }
+    let v_out = vrel(&e);
+    let duration = match (t_in, t_out) {
+        (Some(a), Some(b)) => b - a,
+        _ => f64::INFINITY,
+    };
+    (-v_out / v_in, duration, v_out)
+}
+
+#[test]
+fn hooke_head_on_collisions_match_analytic_restitution_and_duration() {
+    let law = anchor_hooke();
+    let (e_gg, t_gg) = analytic(law.kn, law.gamma_n, M / 2.0);
+    let (e_gw, t_gw) = analytic(law.kn, law.gamma_n, M);
+    assert!((e_gg - 0.7).abs() < 1e-9, "the anchor damping is built for e = 0.7");
+    let dt = t_gg / 50.0;
+    let v0 = 0.1;
+    // Two grains, head on (LAMMPS measured e = 0.697, 50 steps).
+    let pair = [
+        disk(DiskKind::Mobile, 0.5 - 0.0105, 0.5, v0, 0.0),
+        disk(DiskKind::Mobile, 0.5 + 0.0105, 0.5, -v0, 0.0),
+    ];
+    let (e, t, _) = impact(law, &pair, (-1.0, 0.0), 400, dt);
+    assert!((e / e_gg - 1.0).abs() < 0.01, "grain-grain restitution {e} vs {e_gg}");
+    assert!((t / t_gg - 1.0).abs() < 0.01, "grain-grain contact {t} s vs {t_gg} s");
+    // A grain on a frozen bottom disk (LAMMPS measured e = 0.600, 71 steps).
+    let wall = [disk(DiskKind::Mobile, 0.5, 0.5 + 0.0205, 0.0, -v0), disk(DiskKind::Bottom, 0.5, 0.5, 0.0, 0.0)];
+    let (e, t, _) = impact(law, &wall, (0.0, 1.0), 400, dt);
+    assert!((e / e_gw - 1.0).abs() < 0.01, "grain-wall restitution {e} vs {e_gw}");
+    assert!((t / t_gw - 1.0).abs() < 0.01, "grain-wall contact {t} s vs {t_gw} s");
+}
+
+#[test]
+fn paper_law_is_overdamped_with_no_rebound() {
+    let law = PaperLaw { young: 14640.0, gamma: 70.0, kt_over_kn: 2.0 / 7.0, gamma_t_over_gamma_n: 0.5 };
+    let dt = 9.6e-5;
+    let v0 = 0.1;
+    let pair = [
+        disk(DiskKind::Mobile, 0.5 - 0.0105, 0.5, v0, 0.0),
+        disk(DiskKind::Mobile, 0.5 + 0.0105, 0.5, -v0, 0.0),
+    ];
+    let (e, _t, v_out) = impact(law, &pair, (-1.0, 0.0), 2000, dt);
+    // Overdamped (ζ ≈ 1.34): the disks creep apart at most, never bounce.
+    assert!(e.abs() < 0.02, "restitution {e} (v_out {v_out}) should be ~0");
+}
+
+#[test]
+fn resting_column_overlaps_carry_the_load_above() {
+    // Five grains stacked on a frozen disk under g: at rest, k_n δ_k = (weight above contact k).
+    let law = anchor_hooke();
+    let g = 1.0;
+    let n = 5;
+    let mut disks = vec![disk(DiskKind::Bottom, 0.5, 0.0, 0.0, 0.0)];
+    for k in 1..=n {
+        disks.push(disk(DiskKind::Mobile, 0.5, k as f64 * D, 0.0, 0.0));
+    }
+    let mut e = Engine::new(World::new(1.0, &disks, 1.0), 9.7e-5, 0.2 * D, 0.0);
+    let m = model(law, Frictionless, NoCohesion, NoSpin, Weight { g }, still());
+    e.run(&m, 100_000, u64::MAX, &mut NullSink).unwrap();
+    let w = &e.world;
+    // Mobile disks are indices 0..n bottom-up; the bottom disk is index n.
+    let mut below = w.y[n];
+    for k in 0..n {
+        let overlap = D - (w.y[k] - below);
+        let load = (n - k) as f64 * M * g;
+        assert!((law.kn * overlap / load - 1.0).abs() < 1e-6, "contact {k}: k_n δ = {} vs load {load}", law.kn * overlap);
+        below = w.y[k];
+    }
+}
+
+/// A box of grains between two frozen rows, periodic in x, fast random velocities.
+fn gas(n: usize, seed: u64, speed: f64) -> (Vec<Disk>, f64) {
+    let per_row = 20;
+    let len = per_row as f64 * D * 1.6;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut disks = Vec::new();
+    let rows = n.div_ceil(per_row);
+    for k in 0..n {
+        let (c, r) = (k % per_row, k / per_row);
+        disks.push(disk(
+            DiskKind::Mobile,
+            (c as f64 + 0.5) * len / per_row as f64,
+            (r as f64 + 1.2) * 1.3 * D,
+            speed * rng.gen_range(-1.0..1.0),
+            speed * rng.gen_range(-1.0..1.0),
+        ));
+    }
+    let top = (rows as f64 + 1.2) * 1.3 * D;
+    for c in 0..(len / D) as usize {
+        disks.push(disk(DiskKind::Bottom, (c as f64 + 0.5) * D, 0.0, 0.0, 0.0));
+        disks.push(disk(DiskKind::Bottom, (c as f64 + 0.5) * D, top, 0.0, 0.0));
+    }
+    (disks, len)
+}
+
+/// A compressed triangular crystal between frozen rows, periodic in x: every contact stays
+/// closed, so the dynamics is smooth and Verlet's shadow energy is conserved.
+fn vibrating_crystal(seed: u64, speed: f64) -> (Vec<Disk>, f64) {
+    let a = 0.99 * D; // 1 % compression
+    let per_row = 20;
+    let rows = 10;
+    let len = per_row as f64 * a;
+    let h = a * 3f64.sqrt() / 2.0;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut disks = Vec::new();
+    for r in 0..rows + 2 {
+        let kind = if r == 0 || r == rows + 1 { DiskKind::Bottom } else { DiskKind::Mobile };
+        for c in 0..per_row {
+            let x = (c as f64 + 0.5 * (r % 2) as f64) * a;
+            let (vx, vy) = if kind == DiskKind::Mobile {
+                (speed * rng.gen_range(-1.0..1.0), speed * rng.gen_range(-1.0..1.0))
+            } else {
+                (0.0, 0.0)
+            };
+            disks.push(disk(kind, x, r as f64 * h, vx, vy));
+        }
+    }
+    (disks, len)
+}
+
+#[test]
+fn undamped_frictionless_energy_does_not_drift() {
+    let law = Hooke { gamma_n: 0.0, gamma_t: 0.0, ..anchor_hooke() };
+    let (disks, len) = vibrating_crystal(7, 0.01);
+    let dt = 4.8537e-3 / 50.0;
+    let mut e = Engine::new(World::new(len, &disks, 1.0), dt, 0.2 * D, 0.0);
+    let m = model(law, Frictionless, NoCohesion, Spin, NoGravity, still());
+    let mut energies = Vec::new();
+    for _ in 0..1000 {
+        e.run(&m, 100, u64::MAX, &mut NullSink).unwrap();
+        energies.push(e.energy(&m));
+    }
+    assert_eq!(e.step, 100_000);
+    let w = energies.len() / 10;
+    let mean = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
+    let e0 = mean(&energies[..w]);
+    let e1 = mean(&energies[energies.len() - w..]);
+    let drift = (e1 - e0).abs() / e0;
+    assert!(drift < 1e-6, "relative energy drift {drift:e} over 1e5 steps");
+}
+
+#[test]
+fn energy_error_of_a_colliding_gas_is_second_order_in_dt() {
+    // Contacts that open and close put a kink in the force, so each impact leaves an O(dt²)
+    // energy error of random sign: bounded and shrinking as dt², not a drift of the scheme.
+    let law = Hooke { gamma_n: 0.0, gamma_t: 0.0, ..anchor_hooke() };
+    let worst = |frac: f64| {
+        let (disks, len) = gas(100, 7, 0.5);
+        let dt = 4.8537e-3 / frac;
+        let mut e = Engine::new(World::new(len, &disks, 1.0), dt, 0.2 * D, 0.0);
+        let m = model(law, Frictionless, NoCohesion, Spin, NoGravity, still());
+        let e0 = e.energy(&m);
+        let mut worst = 0.0f64;
+        for _ in 0..100 {
+            e.run(&m, (1000.0 * frac / 50.0) as u64, u64::MAX, &mut NullSink).unwrap();
+            worst = worst.max((e.energy(&m) / e0 - 1.0).abs());
+        }
+        worst
+    };
+    let (coarse, fine) = (worst(50.0), worst(200.0));
+    assert!(coarse < 2e-3, "energy error {coarse:e} at t_c/50");
+    assert!(fine < coarse / 8.0, "error {fine:e} at t_c/200 vs {coarse:e} at t_c/50: not second order");
+}
+
+#[test]
+fn cover_alone_on_its_spring_oscillates_at_its_period() {
+    let mc = 0.552;
+    let kc = 10.0;
+    let cover: Vec<Disk> = (0..40)
+        .map(|i| Disk { mass: mc / 40.0, ..disk(DiskKind::Cover, (i as f64 + 0.5) * D, 1.0, 0.0, 0.0) })
+        .collect();
+    let period = 2.0 * std::f64::consts::PI * (mc / kc).sqrt();
+    let dt = period / 200.0;
+    let mut e = Engine::new(World::new(40.0 * D, &cover, mc), dt, 0.2 * D, 0.0);
+    e.world.cover.as_mut().unwrap().x0 += 0.01; // the tether 0.01 cm ahead: released from rest
+    let m = model(anchor_hooke(), Frictionless, NoCohesion, NoSpin, NoGravity, SpringDrive { kc, profile: Profile { v: 0.0, ramp: 0.0 } });
+    let x0 = e.world.cover.as_ref().unwrap().x0;
+    let mut crossings = Vec::new();
+    let mut prev = e.world.cover.as_ref().unwrap().x - x0;
+    for k in 1..=(20.0 * period / dt) as u64 {
+        e.run(&m, 1, u64::MAX, &mut NullSink).unwrap();
+        let u = e.world.cover.as_ref().unwrap().x - x0;
+        if prev < 0.0 && u >= 0.0 {
+            crossings.push(k as f64 * dt - dt * u / (u - prev));
+        }
+        prev = u;
+    }
+    let measured = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+    assert!(crossings.len() >= 15);
+    assert!((measured / period - 1.0).abs() < 0.005, "period {measured} s vs 2π√(M/K) = {period} s");
+}
+
+fn momentum_is_conserved<L: ContactLaw, F: Friction, C: Cohesion, Ro: Rotation>(law: L, f: F, c: C, r: Ro) {
+    // No walls, no gravity: a dense cluster of grains, periodic in x.
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let len = 30.0 * D;
+    let disks: Vec<Disk> = (0..300)
+        .map(|k| {
+            let (cx, cy) = ((k % 30) as f64, (k / 30) as f64);
+            disk(
+                DiskKind::Mobile,
+                (cx + 0.5) * D * 0.999,
+                cy * D * 0.95,
+                rng.gen_range(-1.0..1.0),
+                rng.gen_range(-1.0..1.0),
+            )
+        })
+        .collect();
+    let mut e = Engine::new(World::new(len, &disks, 1.0), 9.7e-5, 0.2 * D, 0.1 * D);
+    let m = model(law, f, c, r, NoGravity, still());
+    let p0 = e.world.momentum();
+    let scale: f64 = (0..e.world.n_mobile).map(|i| M * (e.world.vx[i].abs() + e.world.vy[i].abs())).sum();
+    e.run(&m, 20_000, u64::MAX, &mut NullSink).unwrap();
+    let p1 = e.world.momentum();
+    assert!(((p1.0 - p0.0).abs() + (p1.1 - p0.1).abs()) < 1e-12 * scale, "momentum {p0:?} -> {p1:?}");
+}
+
+#[test]
+fn newtons_third_law_conserves_momentum_for_every_effect() {
+    let paper = PaperLaw { young: 14640.0, gamma: 70.0, kt_over_kn: 2.0 / 7.0, gamma_t_over_gamma_n: 0.5 };
+    let coh = PaperCohesion { k: 300.0, range_fraction: 0.1 };
+    momentum_is_conserved(anchor_hooke(), Coulomb { mu: 0.5 }, NoCohesion, Spin);
+    momentum_is_conserved(paper, Coulomb { mu: 0.5 }, coh, Spin);
+    momentum_is_conserved(paper, Frictionless, coh, NoSpin);
+}
+
+/// Two grains pressed together and sliding past each other along y; returns the history of the
+/// tangential spring (s_y) at each step and the y force on the first grain.
+fn sliding_pair(x_centre: f64, len: f64, skin: f64) -> Vec<(f64, f64)> {
+    let pair = [
+        disk(DiskKind::Mobile, x_centre - 0.0099, 0.5, 0.001, 0.05),
+        disk(DiskKind::Mobile, x_centre + 0.0099, 0.5, -0.001, -0.05),
+    ];
+    let mut e = Engine::new(World::new(len, &pair, 1.0), 9.7e-5, skin, 0.0);
+    let m = model(anchor_hooke(), Coulomb { mu: 0.5 }, NoCohesion, Spin, NoGravity, still());
+    let mut out = Vec::new();
+    for _ in 0..60 {
+        e.run(&m, 1, u64::MAX, &mut NullSink).unwrap();
+        let nl = &e.neighbors;
+        let sy = if nl.is_empty() { 0.0 } else { nl.shear_y[0] };
+        out.push((sy, e.world.fy[0]));
+    }
+    out
+}
+
+#[test]
+fn tangential_history_survives_the_periodic_wrap_and_rebuilds() {
+    let len = 0.4;
+    // The same contact in the middle of the cell and straddling x = 0 = L, with a skin so thin
+    // that the list is rebuilt every few steps.
+    let middle = sliding_pair(0.2, len, 1e-5);
+    let wrapped = sliding_pair(0.0, len, 1e-5);
+    assert!(middle.iter().any(|&(s, _)| s.abs() > 1e-5), "the test must build up a tangential spring");
+    for (k, (a, b)) in middle.iter().zip(&wrapped).enumerate() {
+        assert!((a.0 - b.0).abs() <= 1e-9 * a.0.abs().max(1e-9), "step {k}: shear {} vs {}", a.0, b.0);
+        assert!((a.1 - b.1).abs() <= 1e-9 * a.1.abs().max(1e-6), "step {k}: force {} vs {}", a.1, b.1);
+    }
+}
+
+#[test]
+fn cell_list_equals_brute_force_on_random_packings() {
+    for seed in 0..20u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let len = rng.gen_range(8.0..60.0) * D;
+        let height = rng.gen_range(3.0..40.0) * D;
+        let n = rng.gen_range(64..900);
+        let disks: Vec<Disk> = (0..n)
+            .map(|k| {
+                let kind = match k % 7 {
+                    0 => DiskKind::Bottom,
+                    1 => DiskKind::Cover,
+                    _ => DiskKind::Mobile,
+                };
+                Disk {
+                    radius: R * rng.gen_range(0.5..1.5),
+                    ..disk(kind, rng.gen_range(0.0..len), rng.gen_range(0.0..height), 0.0, 0.0)
+                }
+            })
+            .collect();
+        let w = World::new(len, &disks, 1.0);
+        let mut nl = NeighborList::new(rng.gen_range(0.01..0.5) * D, if seed % 2 == 0 { 0.1 * D } else { 0.0 });
+        nl.rebuild(&w).unwrap();
+        assert_eq!(nl.pairs(), nl.brute_force_pairs(&w), "seed {seed}");
+    }
+}
+
+#[test]
+fn cohesive_bonds_forming_and_breaking_never_raise_the_energy() {
+    // Undamped, frictionless, cohesive gas: bonds form at touch and break at s_c. The force is
+    // continuous in r, so energy can only be lost (at bond formation), never gained.
+    let law = Hooke { gamma_n: 0.0, gamma_t: 0.0, ..anchor_hooke() };
+    let coh = PaperCohesion { k: 300.0, range_fraction: 0.1 };
+    let (disks, len) = gas(100, 11, 0.5);
+    let mut e = Engine::new(World::new(len, &disks, 1.0), 4.8537e-3 / 50.0, 0.2 * D, 0.1 * D);
+    let m = model(law, Frictionless, coh, Spin, NoGravity, still());
+    e.run(&m, 1, u64::MAX, &mut NullSink).unwrap();
+    let mut last = e.energy(&m);
+    let start = last;
+    let mut breaks = 0;
+    let mut bonded_before = e.neighbors.bonded.iter().filter(|b| **b).count();
+    for _ in 0..3000 {
+        e.run(&m, 10, u64::MAX, &mut NullSink).unwrap();
+        let en = e.energy(&m);
+        // Verlet's bounded energy error is ~1e-4 of the contact energy; allow that, no more.
+        assert!(en <= last + 2e-4 * start.abs(), "energy rose from {last} to {en}");
+        last = last.min(en);
+        let bonded = e.neighbors.bonded.iter().filter(|b| **b).count();
+        breaks += bonded_before.saturating_sub(bonded);
+        bonded_before = bonded;
+    }
+    assert!(breaks > 0, "the test must see bonds break");
+}
+
+#[test]
+fn constant_velocity_cover_has_no_clock_drift() {
+    let mc = 0.552;
+    let cover: Vec<Disk> = (0..40)
+        .map(|i| Disk { mass: mc / 40.0, ..disk(DiskKind::Cover, (i as f64 + 0.5) * D, 1.0, 0.0, 0.0) })
+        .collect();
+    let dt = 9.7073339814023e-05;
+    let v = 2.0 * D;
+    let mut e = Engine::new(World::new(40.0 * D, &cover, mc), dt, 0.2 * D, 0.0);
+    let x0 = e.world.cover.as_ref().unwrap().x;
+    let m = model(anchor_hooke(), Frictionless, NoCohesion, NoSpin, NoGravity, ConstantVelocity { profile: Profile { v, ramp: 0.0 } });
+    let steps = 1_000_000;
+    e.run(&m, steps, u64::MAX, &mut NullSink).unwrap();
+    assert_eq!(e.step, steps);
+    assert_eq!(e.time(), steps as f64 * dt);
+    let x = e.world.cover.as_ref().unwrap().x;
+    assert!((x - (x0 + v * steps as f64 * dt)).abs() < 1e-12, "x = {x}");
+}
+
+
+#[test]
+fn the_guard_stops_an_impact_that_overlaps_beyond_d_over_4() {
+    // Head-on at 6 cm/s: δ_max ≈ v/ω₀ ≈ 0.46 d for the anchor stiffness. The run must stop with
+    // the step, the time and both disks named, not continue into garbage.
+    let pair = [disk(DiskKind::Mobile, 0.5 - 0.0105, 0.5, 3.0, 0.0), disk(DiskKind::Mobile, 0.5 + 0.0105, 0.5, -3.0, 0.0)];
+    let mut e = Engine::new(World::new(1.0, &pair, 1.0), 9.7e-5, 0.2 * D, 0.0);
+    let m = model(anchor_hooke(), Coulomb { mu: 0.5 }, NoCohesion, Spin, NoGravity, still());
+    let err = e.run(&m, 1000, u64::MAX, &mut NullSink).unwrap_err();
+    match &err {
+        slipmap_engine::RunError::Overlap { i, j, overlap_d, step, time_s } => {
+            assert_eq!((*i, *j), (0, 1));
+            assert!(*overlap_d > 0.25 && *overlap_d < 0.3, "stopped at the first step past the bound: {overlap_d}");
+            assert!(*step > 0 && (*time_s - *step as f64 * 9.7e-5).abs() < 1e-12);
+        }
+        other => panic!("expected an overlap error, got {other:?}"),
+    }
+    assert!(err.to_string().contains("disks 0 and 1"));
+}
+
+#[test]
+fn a_non_finite_state_is_reported_not_propagated() {
+    let pair = [disk(DiskKind::Mobile, 0.5, 0.5, f64::NAN, 0.0), disk(DiskKind::Mobile, 0.7, 0.5, 0.0, 0.0)];
+    let mut e = Engine::new(World::new(1.0, &pair, 1.0), 9.7e-5, 0.2 * D, 0.0);
+    let m = model(anchor_hooke(), Coulomb { mu: 0.5 }, NoCohesion, Spin, NoGravity, still());
+    match e.run(&m, 10, u64::MAX, &mut NullSink) {
+        Err(slipmap_engine::RunError::NonFinite { disk, .. }) => assert_eq!(disk, 0),
+        other => panic!("expected a non-finite error, got {other:?}"),
+    }
+}

@@ -1,0 +1,164 @@
+//! Scene → plan → packing → shear: determinism, packing reuse, presets, refusals, the guard.
+
+use slipmap_engine::scene::{LawKind, Protocol};
+use slipmap_engine::{prepare, shear, CsvSink, Packing, Plan, RunError, Scene, SceneError, Stiffness};
+
+/// A small, quick cell: 60 grains in rows of 10, with `key=value` overrides.
+fn small(sets: &[&str]) -> Scene {
+    let text = format!(
+        r#"
+preset = "paper"
+[cell]
+mobile_disks = 60
+disks_per_row = 10
+[packing]
+settle_s = 0.4
+relax_s = 0.1
+cover_settle_s = 0.2
+[run]
+duration_s = 0.3
+"#
+    );
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scene::from_toml_str(&text, "small.toml").unwrap().with_overrides(&sets).unwrap()
+}
+
+fn csv_of(plan: &Plan, packing: &Packing) -> Vec<u8> {
+    let mut sink = CsvSink::new(Vec::new());
+    shear(plan, packing, &mut sink).unwrap();
+    sink.into_inner()
+}
+
+#[test]
+fn same_scene_and_seed_give_identical_signal_bytes() {
+    let scene = small(&["drive.kc_g_s2=10.0", "drive.rate_d_s=5.0"]);
+    let plan = Plan::new(&scene, None).unwrap();
+    let a = csv_of(&plan, &prepare(&plan).unwrap());
+    let b = csv_of(&plan, &prepare(&plan).unwrap());
+    assert!(a.len() > 1000);
+    assert_eq!(a, b);
+    let other = small(&["drive.kc_g_s2=10.0", "drive.rate_d_s=5.0", "packing.seed=99"]);
+    let plan_other = Plan::new(&other, None).unwrap();
+    assert_ne!(a, csv_of(&plan_other, &prepare(&plan_other).unwrap()), "the seed must matter");
+}
+
+#[test]
+fn a_saved_packing_reused_for_another_drive_gives_the_same_run() {
+    let scene = small(&[]);
+    let plan = Plan::new(&scene, None).unwrap();
+    let packing = prepare(&plan).unwrap();
+    // Another drive shares the packing key: prepare once, save, load, shear.
+    let fast = scene.with_overrides(&["drive.kc_g_s2=\"inf\"".into(), "drive.rate_d_s=20.0".into()]).unwrap();
+    assert_eq!(slipmap_engine::packing_key(&scene), slipmap_engine::packing_key(&fast));
+    let plan_fast = Plan::new(&fast, None).unwrap();
+    let saved = serde_json::to_string(&packing).unwrap();
+    let loaded: Packing = serde_json::from_str(&saved).unwrap();
+    assert_eq!(loaded, packing);
+    assert_eq!(csv_of(&plan_fast, &loaded), csv_of(&plan_fast, &prepare(&plan_fast).unwrap()));
+    // A packing of another scene is refused, not silently used.
+    let other = small(&["contact.friction=0.3"]);
+    let err = shear(&Plan::new(&other, None).unwrap(), &packing, &mut slipmap_engine::NullSink).unwrap_err();
+    assert!(matches!(err, RunError::Packing { .. }));
+}
+
+#[test]
+fn packings_settle_without_large_overlaps_for_every_protocol_and_cover() {
+    let cases: [&[&str]; 4] = [
+        &[],
+        &["packing.protocol=\"loose\""],
+        &["cover.blades=true", "cover.blade_count=1", "cover.blade_disks=2"],
+        &["cohesion.enabled=true"],
+    ];
+    for extra in cases {
+        let scene = small(extra);
+        let plan = Plan::new(&scene, None).unwrap();
+        let p = prepare(&plan).unwrap();
+        let w = &p.world;
+        let (max, _) = w.overlap_stats();
+        assert!(max < 0.05, "{extra:?}: settled max overlap {max} d");
+        let c = w.cover.as_ref().unwrap();
+        // Cover resting on the grains: above every grain, not flying off.
+        assert!(c.y > w.top_of_grains() - 0.02 * 10.0, "{extra:?}");
+        assert!(w.vy.iter().take(w.n_mobile).all(|v| v.abs() < 0.5), "{extra:?}: grains still moving fast");
+        assert_eq!(w.n_mobile, 60);
+    }
+}
+
+#[test]
+fn anchor_preset_matches_the_lammps_twin_number_for_number() {
+    let s = Scene::preset("anchor").unwrap();
+    assert_eq!(s.contact.law, LawKind::Hooke);
+    // shearcell.in: kn = Y · 2d, kt = 2/7 kn, gamma_n from e = 0.7 for m_eff = m/2, gamma_t = gamma_n/2.
+    let kn = 14640.0 * 2.0 * 0.02;
+    assert_eq!(s.contact.hooke.kn_g_s2, kn);
+    assert!((s.contact.hooke.kt_g_s2 - 2.0 / 7.0 * kn).abs() < 1e-9);
+    let meff = 2.76e-3 / 2.0;
+    let w0: f64 = (kn / meff).sqrt();
+    let lne = 0.7f64.ln();
+    let zeta = -lne / (std::f64::consts::PI.powi(2) + lne * lne).sqrt();
+    assert!((s.contact.hooke.gamma_n_per_s - 2.0 * zeta * w0).abs() < 1e-9);
+    assert!((s.contact.hooke.gamma_t_per_s - zeta * w0).abs() < 1e-9);
+    assert_eq!((s.contact.friction, s.cell.gravity_cm_s2, s.numerics.skin_d, s.numerics.dt_fraction), (0.5, 1.0, 0.2, 50.0));
+    assert_eq!((s.cell.mobile_disks, s.cell.disks_per_row, s.cover.mass_g, s.drive.ramp_s), (720, 40, 0.552, 0.0));
+    assert_eq!(s.packing.protocol, Protocol::Dense);
+    let pf = slipmap_engine::preflight(&s, None);
+    // PHYSICS.md §4: t_c = 4.8537 ms, dt = 97.073 µs, 800 disks.
+    assert!((pf.contact_time_s - 4.8537e-3).abs() < 1e-7);
+    assert!((pf.dt_contact_s - 97.073e-6).abs() < 1e-9);
+    assert_eq!(pf.disks, 800);
+}
+
+#[test]
+fn paper_literal_is_refused_with_the_numbers_and_the_fix() {
+    let s = Scene::preset("paper-literal").unwrap();
+    let t = std::time::Instant::now();
+    let err = Plan::new(&s, None).unwrap_err();
+    assert!(t.elapsed().as_secs_f64() < 0.1);
+    let msg = err.to_string();
+    // PHYSICS.md §3: 5.3 d in a column, 3.1 d hexagonal.
+    for needle in ["3.07 d", "5.32 d", "d/4", "62.2", "gravity_cm_s2"] {
+        assert!(msg.contains(needle), "missing {needle:?} in: {msg}");
+    }
+}
+
+#[test]
+fn dt_respects_the_cover_spring_period() {
+    let s = Scene::preset("paper").unwrap().with_overrides(&["drive.kc_g_s2=1e9".into()]).unwrap();
+    let pf = slipmap_engine::preflight(&s, None);
+    let period = 2.0 * std::f64::consts::PI * (0.552f64 / 1e9).sqrt();
+    assert!(pf.dt_s <= period / 50.0 * (1.0 + 1e-12));
+    assert!(pf.dt_s < pf.dt_contact_s);
+}
+
+#[test]
+fn bad_scenes_name_the_file_the_field_and_what_is_accepted() {
+    let cases: &[(&str, &str)] = &[
+        ("[cell]\nfoo = 1\n", "unknown field `cell.foo`"),
+        ("[contact]\nfriction = -0.1\n", "contact.friction"),
+        ("[drive]\nkc_g_s2 = 0.0\n", "drive.kc_g_s2"),
+        ("[drive]\nkc_g_s2 = nan\n", "drive.kc_g_s2"),
+        ("[cover]\nmass_g = -1.0\n", "cover.mass_g"),
+        ("[cell]\ndisk_mass_g = nan\n", "cell.disk_mass_g"),
+        ("[drive]\nrate_d_s = \"fast\"\n", "rate_d_s"),
+        ("preset = \"nope\"\n", "paper, paper-literal, anchor"),
+        ("[cell\n", "not valid TOML"),
+        ("[packing]\nprotocol = \"tight\"\n", "protocol"),
+    ];
+    for (text, needle) in cases {
+        let err = Scene::from_toml_str(text, "bad.toml").unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.starts_with("bad.toml"), "{text:?}: {msg}");
+        assert!(msg.contains(needle), "{text:?}: expected {needle:?} in {msg}");
+    }
+    let missing = Scene::from_file(std::path::Path::new("/nonexistent/scene.toml")).unwrap_err();
+    assert!(matches!(missing, SceneError::Read { .. }));
+    assert!(missing.to_string().contains("/nonexistent/scene.toml"));
+}
+
+#[test]
+fn kc_accepts_any_positive_number_or_inf() {
+    for (v, want) in [("\"inf\"", Stiffness::Infinite), ("inf", Stiffness::Infinite), ("1e-3", Stiffness::Finite(1e-3)), ("1e9", Stiffness::Finite(1e9)), ("10", Stiffness::Finite(10.0))] {
+        let s = Scene::from_toml_str(&format!("[drive]\nkc_g_s2 = {v}\n"), "k.toml").unwrap();
+        assert_eq!(s.drive.kc_g_s2, want, "{v}");
+    }
+}
