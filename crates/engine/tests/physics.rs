@@ -430,3 +430,48 @@ fn a_non_finite_state_is_reported_not_propagated() {
         other => panic!("expected a non-finite error, got {other:?}"),
     }
 }
+
+#[test]
+fn collisions_agree_with_the_lammps_twin() {
+    // Runs ../../scripts/lammps/collision.in (the anchors' twin) when LAMMPS is installed.
+    let Ok(lmp) = which_lmp() else {
+        eprintln!("SKIPPED collisions_agree_with_the_lammps_twin: no `lmp` on PATH (apt-get install lammps)");
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("slipmap-lmp-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scripts/lammps/collision.in");
+    let out = std::process::Command::new(lmp)
+        .args(["-in", input, "-log", "none"])
+        .env("OMP_NUM_THREADS", "1")
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let field = |line: &str, key: &str| -> f64 {
+        let l = text.lines().find(|l| l.starts_with("MEASURED") && l.contains(line)).expect("MEASURED line");
+        let after = &l[l.find(key).unwrap() + key.len()..];
+        after.split_whitespace().next().unwrap().parse().unwrap()
+    };
+    let (e_gg, n_gg) = (field("grain-grain", "e = "), field("grain-grain", "contact steps = "));
+    let (e_gw, n_gw) = (field("grain-wall", "e = "), field("grain-wall", "contact steps = "));
+    let law = anchor_hooke();
+    let dt = 4.85366699070115e-3 / 50.0;
+    let pair = [disk(DiskKind::Mobile, -0.0105 + 0.5, 0.5, 0.1, 0.0), disk(DiskKind::Mobile, 0.0105 + 0.5, 0.5, -0.1, 0.0)];
+    let (e, t, _) = impact(law, &pair, (-1.0, 0.0), 515, dt);
+    assert!((e - e_gg).abs() < 0.005, "grain-grain e: slipmap {e}, LAMMPS {e_gg}");
+    assert!((t / dt - n_gg).abs() <= 1.0, "grain-grain contact: slipmap {} steps, LAMMPS {n_gg}", t / dt);
+    let wall = [disk(DiskKind::Mobile, 0.5, 0.5 + 0.0205, 0.0, -0.1), disk(DiskKind::Bottom, 0.5, 0.5, 0.0, 0.0)];
+    let (e, t, _) = impact(law, &wall, (0.0, 1.0), 515, dt);
+    assert!((e - e_gw).abs() < 0.005, "grain-wall e: slipmap {e}, LAMMPS {e_gw}");
+    assert!((t / dt - n_gw).abs() <= 1.0, "grain-wall contact: slipmap {} steps, LAMMPS {n_gw}", t / dt);
+}
+
+fn which_lmp() -> Result<String, ()> {
+    std::env::var("PATH")
+        .unwrap_or_default()
+        .split(':')
+        .map(|p| format!("{p}/lmp"))
+        .find(|p| std::path::Path::new(p).exists())
+        .ok_or(())
+}

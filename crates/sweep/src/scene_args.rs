@@ -20,13 +20,13 @@ pub struct SceneArgs {
     #[arg(long, value_name = "K|inf")]
     pub kc: Option<String>,
     /// Drive rate V/d in disk diameters per second.
-    #[arg(long, value_name = "D_PER_S")]
+    #[arg(long, value_name = "D_PER_S", allow_negative_numbers = true)]
     pub rate: Option<f64>,
     /// Smooth start: V rises from 0 over S seconds.
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     pub ramp: Option<f64>,
     /// Simulated shear time in s (the preparation is not counted).
-    #[arg(long, value_name = "S", conflicts_with = "steps")]
+    #[arg(long, value_name = "S", conflicts_with = "steps", allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Shear steps; 0 prepares the packing and stops.
     #[arg(long, value_name = "N")]
