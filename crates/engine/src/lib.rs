@@ -91,6 +91,10 @@ struct Shear<'a, S: Sink + ?Sized> {
     steps: u64,
     every: u64,
     sink: &'a mut S,
+    /// Call `observer` every `frame_every` steps (0 = never); runs in chunks, which gives the same
+    /// trajectory and rows as one call because chunks are whole output intervals.
+    frame_every: u64,
+    observer: &'a mut dyn FnMut(&Engine),
 }
 
 impl<S: Sink + ?Sized> ModelVisitor for Shear<'_, S> {
@@ -99,7 +103,22 @@ impl<S: Sink + ?Sized> ModelVisitor for Shear<'_, S> {
         self,
         m: Model<L, F, C, R, G, D>,
     ) -> Self::Out {
-        self.engine.run(&m, self.steps, self.every, self.sink)
+        if self.frame_every == 0 {
+            return self.engine.run(&m, self.steps, self.every, self.sink);
+        }
+        let chunk = self.frame_every.div_ceil(self.every) * self.every;
+        let mut done = 0;
+        (self.observer)(self.engine);
+        while done < self.steps {
+            let n = chunk.min(self.steps - done);
+            let taken = self.engine.run(&m, n, self.every, self.sink)?;
+            done += taken;
+            (self.observer)(self.engine);
+            if taken < n {
+                break;
+            }
+        }
+        Ok(done)
     }
 }
 
@@ -111,6 +130,18 @@ pub fn shear<S: Sink + ?Sized>(plan: &Plan, packing: &Packing, sink: &mut S) -> 
 
 /// Shear an engine already at the start of the drive (see [`engine_from_packing`]).
 pub fn shear_engine<S: Sink + ?Sized>(plan: &Plan, engine: &mut Engine, sink: &mut S) -> Result<Outcome, RunError> {
+    shear_observed(plan, engine, sink, 0, &mut |_| {})
+}
+
+/// [`shear_engine`], also showing the state to `observer` at the start and every `frame_every`
+/// steps (rounded up to whole output intervals), e.g. to write trajectory frames.
+pub fn shear_observed<S: Sink + ?Sized>(
+    plan: &Plan,
+    engine: &mut Engine,
+    sink: &mut S,
+    frame_every: u64,
+    observer: &mut dyn FnMut(&Engine),
+) -> Result<Outcome, RunError> {
     let pf = &plan.preflight;
     let io = |e: std::io::Error| RunError::Sink { reason: e.to_string() };
     sink.begin(pf.dt_s, pf.sample_every, pf.shear_steps).map_err(io)?;
@@ -118,7 +149,7 @@ pub fn shear_engine<S: Sink + ?Sized>(plan: &Plan, engine: &mut Engine, sink: &m
     let builds0 = engine.neighbors.builds;
     let steps = dispatch(
         &plan.shear_model(),
-        Shear { engine, steps: pf.shear_steps, every: pf.sample_every, sink },
+        Shear { engine, steps: pf.shear_steps, every: pf.sample_every, sink, frame_every, observer },
     )?;
     sink.finish().map_err(io)?;
     Ok(Outcome {

@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use slipmap_engine::scene::{LawKind, Protocol};
 use slipmap_engine::{
-    engine_from_packing, packing_key, prepare, shear_engine, CsvSink, Flow, Packing, Plan, Sample, Scene, Sink,
+    engine_from_packing, packing_key, prepare, shear_observed, CsvSink, Flow, Packing, Plan, Sample, Scene, Sink,
     Stiffness, Tee, ENGINE_VERSION,
 };
 
@@ -31,6 +31,12 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Write DIR/frames.xyz (extended XYZ, opens in OVITO) every N steps.
+    #[arg(long, value_name = "N")]
+    pub dump_every: Option<u64>,
+    /// Write DIR/snapshot.png: the cell at the end of the run with its force chains.
+    #[arg(long)]
+    pub snapshot: bool,
 }
 
 #[derive(Args, Debug)]
@@ -102,8 +108,34 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     let show = !a.quiet && std::io::stderr().is_terminal();
     let mut progress = Progress::new(show, plan.preflight.shear_steps, plan.preflight.dt_s);
     let mut engine = engine_from_packing(&plan, &packing)?;
+    let mut frames = match a.dump_every {
+        Some(0) => return Err(input_error(anyhow!("--dump-every 0: expected a number of steps >= 1"))),
+        Some(_) => Some(BufWriter::new(fs::File::create(a.out.join("frames.xyz"))?)),
+        None => None,
+    };
+    let mut frame_error = None;
+    let mut observer = |e: &slipmap_engine::Engine| {
+        if let Some(f) = frames.as_mut() {
+            if let Err(err) = crate::frames::write_xyz_frame(f, e) {
+                frame_error.get_or_insert(err);
+            }
+        }
+    };
     let t1 = Instant::now();
-    let result = shear_engine(&plan, &mut engine, &mut Tee(&mut csv, &mut progress));
+    let result = shear_observed(
+        &plan,
+        &mut engine,
+        &mut Tee(&mut csv, &mut progress),
+        a.dump_every.unwrap_or(0),
+        &mut observer,
+    );
+    if let Some(err) = frame_error {
+        return Err(anyhow!(err).context("cannot write frames.xyz").into());
+    }
+    drop(frames);
+    if a.snapshot {
+        crate::frames::snapshot_png(&a.out.join("snapshot.png"), &engine.world, plan.preflight.kn_g_s2)?;
+    }
     let shear_wall = t1.elapsed().as_secs_f64();
     progress.bar.finish_and_clear();
     drop(csv);

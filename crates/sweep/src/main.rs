@@ -8,7 +8,9 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod cli_run;
+mod frames;
 mod scene_args;
+mod stats;
 
 #[derive(Parser)]
 #[command(name = "slipmap", version, about = "Stick-slip phase diagrams of a sheared 2D disk cell (Pozo & Olivi-Tran)")]
@@ -27,6 +29,8 @@ enum Command {
     Preset(cli_run::PresetArgs),
     /// Write a LAMMPS input for a scene (no blades, no cohesion) to run the same cell there.
     ExportLammps(cli_run::ExportArgs),
+    /// Statistics of a signal (slipmap signal.csv or the LAMMPS twin's force file), for comparisons.
+    Stats(stats::StatsArgs),
 }
 
 /// An error with the exit code it should give.
@@ -60,6 +64,7 @@ fn main() -> ExitCode {
         Command::Preflight(a) => cli_run::preflight(a),
         Command::Preset(a) => cli_run::preset(a),
         Command::ExportLammps(a) => cli_run::export_lammps(a),
+        Command::Stats(a) => stats::stats(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,79 @@
+//! What a person looks at: extended-XYZ trajectory frames (OVITO opens them) and a PNG of the
+//! cell with its force chains.
+
+use std::io::Write;
+use std::path::Path;
+
+use anyhow::Context;
+use plotters::prelude::*;
+use slipmap_engine::{DiskKind, Engine, World};
+
+/// Append one extended-XYZ frame: species (M mobile, C cover, B bottom), position, velocity,
+/// radius, angular velocity; the cell is periodic in x only.
+pub fn write_xyz_frame<W: Write>(out: &mut W, e: &Engine) -> std::io::Result<()> {
+    let w = &e.world;
+    let ymax = w.y.iter().cloned().fold(0.0, f64::max) + 0.05;
+    writeln!(out, "{}", w.len())?;
+    writeln!(
+        out,
+        "Lattice=\"{} 0 0 0 {} 0 0 0 0.02\" Origin=\"0 -0.02 -0.01\" Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:omega:R:1 Time={} Step={} pbc=\"T F F\"",
+        w.length, ymax + 0.02, e.time(), e.step
+    )?;
+    for i in 0..w.len() {
+        let s = match w.kind(i) {
+            DiskKind::Mobile => "M",
+            DiskKind::Cover => "C",
+            DiskKind::Bottom => "B",
+        };
+        writeln!(out, "{s} {} {} 0 {} {} 0 {} {}", w.x[i], w.y[i], w.vx[i], w.vy[i], w.radius[i], w.omega[i])?;
+    }
+    Ok(())
+}
+
+/// A PNG of the cell: grains grey, cover and blades blue, bottom black, and a line between the
+/// centres of every touching pair with width proportional to its elastic normal force
+/// k_n · overlap (the force chains).
+pub fn snapshot_png(path: &Path, w: &World, kn: f64) -> anyhow::Result<()> {
+    let ymin = -0.02;
+    let ymax = w.y.iter().cloned().fold(0.0, f64::max) + 0.02;
+    let scale = 1600.0 / w.length; // pixels per cm
+    let (wpx, hpx) = (1600u32, ((ymax - ymin) * scale).ceil() as u32);
+    {
+        let root = BitMapBackend::new(path, (wpx, hpx)).into_drawing_area();
+        root.fill(&WHITE)?;
+        let px = |x: f64, y: f64| ((x * scale) as i32, ((ymax - y) * scale) as i32);
+        for i in 0..w.len() {
+            let colour = match w.kind(i) {
+                DiskKind::Mobile => RGBColor(200, 200, 200),
+                DiskKind::Cover => RGBColor(90, 130, 220),
+                DiskKind::Bottom => RGBColor(40, 40, 40),
+            };
+            let r = (w.radius[i] * scale) as i32;
+            root.draw(&Circle::new(px(w.x[i], w.y[i]), r, colour.filled()))?;
+        }
+        // Force chains: every touching pair, mobile first (as in the engine's pair rule).
+        let mut chains = Vec::new();
+        let mut fmax = 0.0f64;
+        for i in 0..w.n_mobile {
+            for j in i + 1..w.len() {
+                let dx = w.wrap_dx(w.x[j] - w.x[i]);
+                let dy = w.y[j] - w.y[i];
+                let rsum = w.radius[i] + w.radius[j];
+                let r = (dx * dx + dy * dy).sqrt();
+                if r < rsum {
+                    let f = kn * (rsum - r);
+                    fmax = fmax.max(f);
+                    chains.push((i, dx, dy, f));
+                }
+            }
+        }
+        for (i, dx, dy, f) in chains {
+            let width = (1.0 + 9.0 * f / fmax.max(1e-300)) as u32;
+            let a = px(w.x[i], w.y[i]);
+            let b = px(w.x[i] + dx, w.y[i] + dy);
+            root.draw(&PathElement::new(vec![a, b], RGBColor(200, 40, 40).stroke_width(width)))?;
+        }
+        root.present().with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
+}
