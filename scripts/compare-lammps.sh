@@ -4,7 +4,9 @@
 #
 # usage: scripts/compare-lammps.sh [OUT_DIR]      (default: target/compare-lammps)
 #   SHORT=1   runs a tenth of each case (a smoke test of the script)
-#   REUSE=1   keeps LAMMPS outputs already in OUT_DIR
+#   REUSE=1   keeps LAMMPS and slipmap outputs already in OUT_DIR
+#   SEEDS="12345 1 2"  slipmap packing seeds (LAMMPS runs its own seed 12345; the two tools'
+#             random streams differ, so each seed is just another packing of the same protocol)
 # Needs: lmp (Debian package lammps), cargo.
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
@@ -28,12 +30,17 @@ echo "$cases" | while read -r tag kc vd T; do
         -var tshear "$T" -var muprep 0.0 -var tag "$tag" -log "log.$tag" -screen none)
   fi
   kcs=$kc; [ "$kc" = 0 ] && kcs=inf
-  "$slipmap" run --preset anchor --kc "$kcs" --rate "$vd" --duration "$T" --sample-every 50 --out "$out/slipmap_$tag" --quiet
+  for seed in ${SEEDS:-12345 1 2}; do
+    dir="$out/slipmap_${tag}_s$seed"
+    if [ "${REUSE:-0}" != 1 ] || [ ! -s "$dir/signal.csv" ]; then
+      "$slipmap" run --preset anchor --kc "$kcs" --rate "$vd" --duration "$T" --sample-every 50 --seed "$seed" --out "$dir" --quiet
+    fi
+  done
 done
 
-python3 - "$out" "$slipmap" "$dt" <<'PY'
+python3 - "$out" "$slipmap" "$dt" "${SEEDS:-12345 1 2}" <<'PY'
 import json, subprocess, sys
-out, slipmap, dt = sys.argv[1], sys.argv[2], sys.argv[3]
+out, slipmap, dt, seeds = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4].split()
 tags = ["cv_v2_dense", "cv_v50_dense", "kc10_v2_dense", "kc1_v2_dense"]
 def stats(args):
     return json.loads(subprocess.check_output([slipmap, "stats", "--json", *args]))
@@ -42,13 +49,13 @@ keys = [("mean_f_res_dyn", "<F_res> (dyn)", 3), ("std_f_res_dyn", "std F_res (dy
         ("psd_peak_period_s", "PSD peak period (s)", 3), ("events", "slip events", 0),
         ("median_interval_s", "median interval (s)", 3), ("interval_cv", "interval CV", 2),
         ("median_drop_dyn", "median drop (dyn)", 3)]
-print("| case | statistic | LAMMPS | slipmap |")
-print("|---|---|---|---|")
+def fmt(v, nd):
+    return f"{v:.{nd}f}" if isinstance(v, float) else str(v)
+print("| case | statistic | LAMMPS (seed 12345) | " + " | ".join(f"slipmap seed {s}" for s in seeds) + " |")
+print("|---|---|---|" + "---|" * len(seeds))
 for tag in tags:
     a = stats([f"{out}/force_{tag}.dat", "--lammps-dt", dt])
-    b = stats([f"{out}/slipmap_{tag}/signal.csv"])
+    bs = [stats([f"{out}/slipmap_{tag}_s{s}/signal.csv"]) for s in seeds]
     for k, name, nd in keys:
-        fa = f"{a[k]:.{nd}f}" if isinstance(a[k], float) else str(a[k])
-        fb = f"{b[k]:.{nd}f}" if isinstance(b[k], float) else str(b[k])
-        print(f"| {tag} | {name} | {fa} | {fb} |")
+        print(f"| {tag} | {name} | {fmt(a[k], nd)} | " + " | ".join(fmt(b[k], nd) for b in bs) + " |")
 PY
