@@ -86,10 +86,25 @@ impl std::str::FromStr for Column {
 pub struct ReadOptions {
     pub time_col: Option<Column>,
     pub force_col: Option<Column>,
+    /// Treat force values written as NaN as missing and interpolate over them (the count is
+    /// reported in [`Loaded`]); by default a NaN is an error.
+    pub interpolate_nan: bool,
+}
+
+/// A signal as read, with what the reader had to do to it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Loaded {
+    pub signal: ShearSignal,
+    /// Data rows read.
+    pub rows: usize,
+    /// Force values given as NaN and interpolated over (only with `interpolate_nan`).
+    pub missing_filled: usize,
+    /// True when the rows were unevenly spaced or more than MAX_GRID, and were resampled.
+    pub resampled: bool,
 }
 
 /// Read a signal file (text or JSON) with the given column choice.
-pub fn read_signal(path: &Path, opts: &ReadOptions) -> Result<ShearSignal, SignalError> {
+pub fn read_signal(path: &Path, opts: &ReadOptions) -> Result<Loaded, SignalError> {
     let name = path.display().to_string();
     let mut probe = String::new();
     {
@@ -111,7 +126,7 @@ pub fn read_signal(path: &Path, opts: &ReadOptions) -> Result<ShearSignal, Signa
     }
 }
 
-fn read_json(path: &Path, name: &str) -> Result<ShearSignal, SignalError> {
+fn read_json(path: &Path, name: &str) -> Result<Loaded, SignalError> {
     #[derive(Deserialize)]
     #[serde(deny_unknown_fields)]
     struct J {
@@ -129,7 +144,15 @@ fn read_json(path: &Path, name: &str) -> Result<ShearSignal, SignalError> {
             reason: format!("\"t\" has {} values but \"f\" has {}", j.t.len(), j.f.len()),
         });
     }
-    ShearSignal::from_pairs(&j.t, &j.f, name)
+    let signal = ShearSignal::from_pairs(&j.t, &j.f, name)?;
+    let resampled = signal.len() != j.t.len() || !is_uniform(&j.t);
+    Ok(Loaded { signal, rows: j.t.len(), missing_filled: 0, resampled })
+}
+
+fn is_uniform(t: &[f64]) -> bool {
+    let steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let (lo, hi) = steps.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &s| (a.min(s), b.max(s)));
+    hi <= lo * 1.01
 }
 
 /// The columns of a text file, decided from its first data line and optional header.
@@ -179,8 +202,11 @@ fn layout(path: &Path, name: &str, opts: &ReadOptions) -> Result<Layout, SignalE
         };
         let fields = split(l, sep);
         let numeric: Vec<bool> = fields.iter().map(|s| s.parse::<f64>().is_ok()).collect();
-        if header.is_none() && !numeric.iter().any(|&b| b) {
-            header = Some(fields.iter().map(|s| s.to_string()).collect());
+        if !numeric.iter().any(|&b| b) {
+            // The header (the first text line); later text-only lines are rulers like "-----".
+            if header.is_none() {
+                header = Some(fields.iter().map(|s| s.to_string()).collect());
+            }
             continue;
         }
         if header.is_none() && numeric.iter().any(|&b| !b) && !numeric.iter().all(|&b| b) {
@@ -236,7 +262,7 @@ fn layout(path: &Path, name: &str, opts: &ReadOptions) -> Result<Layout, SignalE
     Err(SignalError::Empty { file: name.into(), reason: "no numeric rows".into() })
 }
 
-fn read_text(path: &Path, name: &str, opts: &ReadOptions) -> Result<ShearSignal, SignalError> {
+fn read_text(path: &Path, name: &str, opts: &ReadOptions) -> Result<Loaded, SignalError> {
     let lay = layout(path, name, opts)?;
     let parse_row = |no: usize, line: &str| -> Result<Option<(f64, f64)>, SignalError> {
         let l = line.trim();
@@ -262,10 +288,19 @@ fn read_text(path: &Path, name: &str, opts: &ReadOptions) -> Result<ShearSignal,
     };
     // Pass 1: check every row, find the time range and spacing.
     let mut acc = Accumulator::new(name);
+    let mut missing = 0;
     for (no, line) in lines(path, name)? {
         if let Some((t, f)) = parse_row(no, &line?)? {
-            acc.check(t, f, no)?;
+            if opts.interpolate_nan && f.is_nan() && t.is_finite() {
+                missing += 1;
+                acc.check(t, 0.0, no)?;
+            } else {
+                acc.check(t, f, no)?;
+            }
         }
+    }
+    if missing > 0 && missing + 2 > acc.n {
+        return Err(SignalError::Empty { file: name.into(), reason: "every force value is NaN".into() });
     }
     acc.finish_scan()?;
     let (t0, dt, n) = acc.grid();
@@ -275,14 +310,26 @@ fn read_text(path: &Path, name: &str, opts: &ReadOptions) -> Result<ShearSignal,
     let mut cnt = vec![0u32; n];
     for (no, line) in lines(path, name)? {
         if let Some((t, f)) = parse_row(no, &line?)? {
+            if f.is_nan() {
+                continue; // missing: interpolated below (pass 1 refused it unless asked)
+            }
             let k = (((t - t0) / dt).round() as usize).min(n - 1);
             sum[k] += f;
             cnt[k] += 1;
         }
     }
     let mut values: Vec<f64> = sum.iter().zip(&cnt).map(|(s, &c)| if c > 0 { s / c as f64 } else { f64::NAN }).collect();
+    // Leading or trailing missing values take the nearest present value.
+    if let Some(first) = values.iter().position(|v| !v.is_nan()) {
+        let v0 = values[first];
+        values[..first].iter_mut().for_each(|v| *v = v0);
+    }
+    if let Some(last) = values.iter().rposition(|v| !v.is_nan()) {
+        let v1 = values[last];
+        values[last + 1..].iter_mut().for_each(|v| *v = v1);
+    }
     fill_gaps(&mut values);
-    Ok(ShearSignal { t0, dt, values })
+    Ok(Loaded { signal: ShearSignal { t0, dt, values }, rows: acc.n, missing_filled: missing, resampled: !acc.uniform })
 }
 
 fn fill_gaps(v: &mut [f64]) {

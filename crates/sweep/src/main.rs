@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod cli_classify;
 mod cli_run;
 mod frames;
 mod scene_args;
@@ -23,6 +24,8 @@ struct Cli {
 enum Command {
     /// Prepare a packing and shear it; writes DIR/signal.csv and DIR/run.json.
     Run(cli_run::RunArgs),
+    /// Classify one saved signal into the paper's regions I-V (or undetermined), with the reasons.
+    Classify(cli_classify::ClassifyArgs),
     /// Print the pre-flight of a scene (overlaps, contact time, dt, steps, cost) without running.
     Preflight(cli_run::PreflightArgs),
     /// Print a built-in preset as a complete, commented scene file.
@@ -61,6 +64,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Run(a) => cli_run::run(a),
+        Command::Classify(a) => cli_classify::run(a),
         Command::Preflight(a) => cli_run::preflight(a),
         Command::Preset(a) => cli_run::preset(a),
         Command::ExportLammps(a) => cli_run::export_lammps(a),

@@ -142,3 +142,45 @@ fn export_lammps_writes_the_twin_with_the_scene_numbers() {
     let o = slipmap(&["export-lammps", "--preset", "paper", "--out", f.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn classify_prints_a_summary_a_documented_json_and_a_plot() {
+    let dir = tmp("classify");
+    let csv = dir.join("saw.csv");
+    // A periodic sawtooth in our own signal.csv layout: region V.
+    let mut text = String::from("t_s,f_res_dyn,f_y_dyn,f_spring_dyn,x_cover_cm,y_cover_cm,vx_cover_cm_s\n");
+    for k in 0..4000 {
+        let u = (k as f64 * 0.01) % 1.0;
+        let f = if u < 0.9 { u / 0.9 } else { (1.0 - u) / 0.1 };
+        text += &format!("{},{},0.55,{},0,0,0\n", k as f64 * 0.01, f, 0.5 * f);
+    }
+    std::fs::write(&csv, text).unwrap();
+    let o = slipmap(&["classify", csv.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("region V"), "{out}");
+    let png = dir.join("saw.png");
+    let o = slipmap(&["classify", csv.to_str().unwrap(), "--json", "--plot", png.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["region"], "V");
+    for key in ["confidence", "time", "shape", "curvature", "events", "cycles", "periods", "input"] {
+        assert!(!v[key].is_null(), "json lacks {key}");
+    }
+    for feature in ["interval_cv", "spectral_prominence", "spectral_share", "shape_spread", "curved_fraction"] {
+        assert!(v[feature]["threshold"].is_number(), "{feature} lacks its threshold");
+        assert!(v[feature]["value"].is_number() || v[feature]["value"].is_null());
+    }
+    assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+    // The spring force column, by name.
+    let o = slipmap(&["classify", csv.to_str().unwrap(), "--force-col", "f_spring_dyn", "--json"]);
+    assert!(o.status.success());
+    let o = slipmap(&["classify", csv.to_str().unwrap(), "--force-col", "nope"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("`nope` does not exist"), "{}", stderr(&o));
+    let empty = dir.join("empty.csv");
+    std::fs::write(&empty, "").unwrap();
+    let o = slipmap(&["classify", empty.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("empty.csv"));
+}

@@ -1,0 +1,44 @@
+//! The real recordings of ../shared/signals/data (PROVENANCE.md): every one classifies without
+//! error, and where the source states a regime the time judgement agrees with it. Skips, saying
+//! so, when the folder is absent (a fresh clone outside the workplace).
+
+use std::path::PathBuf;
+
+use slipmap_classify::{classify, read_signal, Judgement, ReadOptions, Region, Thresholds};
+
+fn data_dir() -> Option<PathBuf> {
+    let dir = std::env::var_os("SLIPMAP_SIGNALS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/signals/data")));
+    dir.is_dir().then_some(dir)
+}
+
+#[test]
+fn real_recordings_classify_without_error() {
+    let Some(dir) = data_dir() else {
+        eprintln!("SKIPPED real_recordings_classify_without_error: ../shared/signals/data is absent (set SLIPMAP_SIGNALS)");
+        return;
+    };
+    let opts = ReadOptions { interpolate_nan: true, ..Default::default() };
+    let mut seen = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let p = entry.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        if !(name.ends_with(".tsv") || name.ends_with("_mu.dat")) {
+            continue;
+        }
+        let l = read_signal(&p, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let r = classify(&l.signal, &Thresholds::default());
+        println!("{name}: {} ({:?} time, {:?} shape, {:?}), confidence {:.2}", r.region, r.time, r.shape, r.curvature, r.confidence);
+        // What the source itself states (PROVENANCE.md).
+        if name.contains("k168_v4300") {
+            assert_eq!(r.time, Judgement::Regular, "{name}: an inertial oscillation is regular in time");
+        }
+        if name.contains("k2254_v42") {
+            assert_ne!(r.time, Judgement::Regular, "{name}: continuous sliding has no characteristic time");
+            assert!(!matches!(r.region, Region::IV | Region::V), "{name}: continuous sliding has no regular stick-slip shape");
+        }
+        seen += 1;
+    }
+    assert_eq!(seen, 11);
+}

@@ -1,0 +1,158 @@
+//! `slipmap classify FILE`: the region of one saved signal, with the reasons.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use clap::Args;
+use plotters::prelude::*;
+use slipmap_classify::{classify, read_signal, Column, ReadOptions, Report, ShearSignal, Thresholds};
+
+use crate::{input_error, Failure};
+
+#[derive(Args, Debug)]
+pub struct ClassifyArgs {
+    /// Signal file: CSV, TSV or whitespace text (header optional, `#` comments) or JSON {"t": [...], "f": [...]}.
+    pub file: PathBuf,
+    /// Time column: header name or 1-based index (default: `t_s` in slipmap's signal.csv, else the
+    /// first numeric column).
+    #[arg(long, value_name = "NAME|N")]
+    pub time_col: Option<String>,
+    /// Force column: header name or 1-based index (default: `f_res_dyn` in slipmap's signal.csv,
+    /// else the second numeric column). E.g. `f_spring_dyn` for the spring force.
+    #[arg(long, value_name = "NAME|N")]
+    pub force_col: Option<String>,
+    /// Print the full report as JSON (schema `slipmap-classify/1`, see README).
+    #[arg(long)]
+    pub json: bool,
+    /// Force values written as NaN are missing values: interpolate over them (and say how many).
+    #[arg(long)]
+    pub interpolate_nan: bool,
+    /// Draw the signal, its events and stage fits, and its spectrum into this PNG.
+    #[arg(long, value_name = "FILE.png")]
+    pub plot: Option<PathBuf>,
+}
+
+pub fn run(a: ClassifyArgs) -> Result<(), Failure> {
+    let col = |s: &Option<String>, what: &str| -> Result<Option<Column>, Failure> {
+        s.as_ref()
+            .map(|v| v.parse::<Column>().map_err(|e| input_error(anyhow::anyhow!("--{what} {v}: {e}"))))
+            .transpose()
+    };
+    let opts = ReadOptions {
+        time_col: col(&a.time_col, "time-col")?,
+        force_col: col(&a.force_col, "force-col")?,
+        interpolate_nan: a.interpolate_nan,
+    };
+    let loaded = read_signal(&a.file, &opts).map_err(input_error)?;
+    let signal = loaded.signal;
+    let report = classify(&signal, &Thresholds::default());
+    if a.json {
+        let mut v = serde_json::to_value(&report)?;
+        v["input"] = serde_json::json!({
+            "file": a.file.display().to_string(),
+            "rows": loaded.rows,
+            "missing_filled": loaded.missing_filled,
+            "resampled": loaded.resampled,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        print!("{}", summary(&a.file, &report));
+        if loaded.missing_filled > 0 {
+            println!("  note: {} missing (NaN) force value(s) interpolated", loaded.missing_filled);
+        }
+        if loaded.resampled {
+            println!("  note: {} uneven or too many rows resampled onto {} uniform samples", loaded.rows, signal.len());
+        }
+    }
+    if let Some(p) = &a.plot {
+        plot(p, &signal, &report).with_context(|| format!("cannot draw {}", p.display()))?;
+    }
+    Ok(())
+}
+
+fn summary(file: &Path, r: &Report) -> String {
+    let j = |c: &slipmap_classify::Compared| {
+        format!("{:.3} ({} {} {:.3}: {})", c.value, if c.passes { "passes," } else { "fails," }, c.passes_when, c.threshold, if c.passes { "yes" } else { "no" })
+    };
+    let mut s = format!("{}: region {} (confidence {:.2})\n", file.display(), r.region, r.confidence);
+    s += &format!("  because: {}\n", r.reason);
+    if let Some(m) = r.more_signal_needed {
+        s += &format!("  needs a signal about {m:.1}× longer for a judgement\n");
+    }
+    s += &format!("  time:      {:?}; interval CV {}; spectral peak {:.4} (1/time unit), {:.1}× red noise, {:.0} % of variance\n",
+        r.time, j(&r.interval_cv), r.spectral_peak_frequency, r.spectral_prominence.value, 100.0 * r.spectral_share.value);
+    s += &format!("  shape:     {:?}; spread {}\n", r.shape, j(&r.shape_spread));
+    s += &format!("  curvature: {:?}; curved fraction {}; bend consistency {:.2}\n", r.curvature, j(&r.curved_fraction), r.bend_consistency.value);
+    s += &format!("  {} samples, {} events, {} cycles, {} stages fitted, {:.1} spectral periods, noise floor {:.3e}\n",
+        r.samples, r.events, r.cycles, r.stages_tested, r.periods, r.noise_floor);
+    s
+}
+
+fn font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // DejaVu Sans, embedded (assets/DejaVuSans.LICENSE): plots need no system font.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../assets/DejaVuSans.ttf"));
+    });
+}
+
+/// Signal (raw grey, denoised black) with event peaks (red) and troughs (blue) and the stage fits
+/// (curved: orange, straight: green) above; the Welch spectrum with its red-noise background below.
+pub fn plot(path: &Path, sig: &ShearSignal, r: &Report) -> anyhow::Result<()> {
+    font();
+    let root = BitMapBackend::new(path, (1400, 900)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (top, bottom) = root.split_vertically(560);
+    let x = &r.detail.denoised;
+    let n = x.len();
+    let t = |k: usize| sig.t0 + k as f64 * sig.dt;
+    let (lo, hi) = sig.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+    let pad = 0.05 * (hi - lo).max(1e-300);
+    let mut c = ChartBuilder::on(&top)
+        .caption(format!("region {} (confidence {:.2}): {}", r.region, r.confidence, r.reason), ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(70)
+        .build_cartesian_2d(t(0)..t(n - 1), (lo - pad)..(hi + pad))?;
+    c.configure_mesh().x_desc("time").y_desc("force").label_style(("sans-serif", 14)).draw()?;
+    let stride = (n / 20000).max(1);
+    c.draw_series(LineSeries::new((0..n).step_by(stride).map(|k| (t(k), sig.values[k])), RGBColor(190, 190, 190)))?;
+    c.draw_series(LineSeries::new((0..n).step_by(stride).map(|k| (t(k), x[k])), BLACK))?
+        .label("denoised")
+        .legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], BLACK));
+    c.draw_series(r.detail.events.iter().map(|e| Circle::new((t(e.peak), x[e.peak]), 3, RED.filled())))?
+        .label("event peak")
+        .legend(|(a, b)| Circle::new((a + 10, b), 3, RED.filled()));
+    c.draw_series(r.detail.events.iter().map(|e| Circle::new((t(e.trough), x[e.trough]), 3, BLUE.filled())))?
+        .label("event trough")
+        .legend(|(a, b)| Circle::new((a + 10, b), 3, BLUE.filled()));
+    for st in &r.detail.stages {
+        let colour = if st.curved { RGBColor(240, 140, 0) } else { RGBColor(0, 160, 60) };
+        let len = (st.end - st.start).max(1);
+        let pts = (0..=16).map(|q| {
+            let u = q as f64 / 16.0;
+            let y = st.cubic.iter().rev().fold(0.0, |acc, &ci| acc * u + ci);
+            (t(st.start + (u * len as f64) as usize), y)
+        });
+        c.draw_series(LineSeries::new(pts, colour.stroke_width(2)))?;
+    }
+    c.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+    if let Some(sp) = &r.detail.spectrum {
+        let pts: Vec<(f64, f64)> = sp.freqs.iter().zip(&sp.psd).skip(1).map(|(&f, &p)| (f, p.max(1e-300))).collect();
+        let bg: Vec<(f64, f64)> = sp.freqs.iter().zip(&sp.background).skip(1).map(|(&f, &p)| (f, p.max(1e-300))).collect();
+        let (fmin, fmax) = (pts.first().map_or(1e-3, |p| p.0), pts.last().map_or(1.0, |p| p.0));
+        let (pmin, pmax) = pts.iter().chain(&bg).fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
+        let mut s = ChartBuilder::on(&bottom)
+            .caption(format!("Welch spectrum: peak {:.4} (1/time unit), {:.1}× the red-noise background", sp.peak_frequency, sp.prominence), ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(70)
+            .build_cartesian_2d((fmin..fmax).log_scale(), (pmin.max(pmax * 1e-12)..pmax * 2.0).log_scale())?;
+        s.configure_mesh().x_desc("frequency (1/time unit)").y_desc("PSD").label_style(("sans-serif", 14)).draw()?;
+        s.draw_series(LineSeries::new(pts, BLACK))?.label("PSD").legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], BLACK));
+        s.draw_series(LineSeries::new(bg, RED))?.label("AR(1) background").legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], RED));
+        s.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+    }
+    root.present()?;
+    Ok(())
+}
