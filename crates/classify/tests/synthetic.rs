@@ -267,9 +267,10 @@ fn streaming_gives_the_batch_answer_and_settles() {
     }
 }
 
+/// Lists misclassified calibration signals with their features (a diagnostic).
 #[test]
-#[ignore]
-fn debug_misclassified() {
+#[ignore = "diagnostic: --ignored --nocapture"]
+fn list_misclassified_calibration_signals() {
     let th = Thresholds::default();
     for region in Region::ALL {
         let mut shown = 0;
@@ -285,14 +286,3 @@ fn debug_misclassified() {
     }
 }
 
-#[test]
-#[ignore]
-fn debug_stage() {
-    let s = generate(Region::IV, 6);
-    let r = classify(&s, &Thresholds::default());
-    let x = &r.detail.denoised;
-    let st = r.detail.stages[1];
-    let lo = x[st.start..=st.end].iter().cloned().fold(f64::INFINITY, f64::min);
-    let hi = x[st.start..=st.end].iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    println!("stage {}..{} {:?}", st.start, st.end, x[st.start.saturating_sub(3)..=st.end + 3].iter().map(|v| format!("{:.2}", (v - lo) / (hi - lo))).collect::<Vec<_>>());
-}
