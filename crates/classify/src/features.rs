@@ -353,3 +353,26 @@ fn lstsq<const K: usize>(u: &[f64], y: &[f64]) -> Option<[f64; K]> {
     }
     Some(x)
 }
+
+/// Group consecutive cycles k at a time (k = 1, 2, 3): a periodic signal whose period holds k
+/// different slips (a double-peaked washboard) is regular in shape and time as a group of k. Returns
+/// the k with the smallest mean shape spread (ties: the smallest k), the group shapes' distances to
+/// their mean, and the intervals between group starts.
+pub fn grouped(shapes: &[Vec<f64>], intervals: &[f64], min_groups: usize) -> (usize, Vec<f64>, Vec<f64>) {
+    let mut best = (1usize, shape_distances(shapes), intervals.to_vec());
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    for k in 2..=3 {
+        let groups: Vec<Vec<f64>> = shapes.chunks_exact(k).map(|c| c.concat()).collect();
+        if groups.len() < min_groups {
+            break;
+        }
+        let d = shape_distances(&groups);
+        // A grouping must halve the spread to be preferred: a real compound period does far
+        // better than that, while grouping unrelated cycles barely changes the spread.
+        if mean(&d) < 0.5 * mean(&best.1) {
+            let iv: Vec<f64> = intervals.chunks_exact(k).map(|c| c.iter().sum()).collect();
+            best = (k, d, iv);
+        }
+    }
+    best
+}

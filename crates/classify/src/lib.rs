@@ -30,7 +30,7 @@ pub use signal::{read_signal, Column, Loaded, ReadOptions, ShearSignal, MAX_GRID
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use features::{Event, Spectrum, StageFit};
 
@@ -38,7 +38,7 @@ use features::{Event, Spectrum, StageFit};
 pub const MIN_SAMPLES: usize = 64;
 
 /// The paper's regions, and the honest answer when the signal is too short.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
 pub enum Region {
     I,
     II,
@@ -171,6 +171,8 @@ pub struct Report {
     pub noise_floor: f64,
     pub events: usize,
     pub cycles: usize,
+    /// Slips per repeating cycle: 1, or 2–3 when a compound period (k different slips) repeats.
+    pub events_per_cycle: usize,
     pub stages_tested: usize,
     pub periods: f64,
     pub interval_cv: Compared,
@@ -205,14 +207,15 @@ pub fn classify(signal: &ShearSignal, th: &Thresholds) -> Report {
     let ev = features::events(&x, th.event_noise_factor * sigma);
     let spec = features::spectrum(&x, signal.dt, 8);
     let shapes = features::cycle_shapes(&x, &ev);
-    let dists = features::shape_distances(&shapes);
     let mut stages = Vec::new();
     for w in ev.windows(2) {
         // Stick stage: previous trough → peak; slip stage: peak → trough.
         stages.extend(features::fit_stage(&x, w[0].trough, w[1].peak, th));
         stages.extend(features::fit_stage(&x, w[1].peak, w[1].trough, th));
     }
-    let intervals: Vec<f64> = ev.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
+    let all_intervals: Vec<f64> = ev.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
+    // Cycles are compared one by one, or in groups of 2 or 3 when the period holds that many slips.
+    let (events_per_cycle, dists, intervals) = features::grouped(&shapes, &all_intervals, th.min_cycles);
     let drops: Vec<f64> = ev.iter().map(|e| x[e.peak] - x[e.trough]).collect();
     let curved_flags: Vec<bool> = stages.iter().map(|s| s.curved).collect();
     let bend = bend_consistency(&stages);
@@ -257,7 +260,8 @@ pub fn classify(signal: &ShearSignal, th: &Thresholds) -> Report {
         dt: signal.dt,
         noise_floor: sigma,
         events: ev.len(),
-        cycles: shapes.len(),
+        cycles: dists.len(),
+        events_per_cycle,
         stages_tested: stages.len(),
         periods: spec.periods_in_record,
         interval_cv: Compared::below(features::cv(&intervals), th.interval_cv),

@@ -88,7 +88,7 @@ fn summary(file: &Path, r: &Report) -> String {
     s
 }
 
-fn font() {
+pub fn font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         // DejaVu Sans, embedded (assets/DejaVuSans.LICENSE): plots need no system font.

@@ -1,0 +1,290 @@
+//! Sweep files: parse → validate → plan the cells (PHYSICS.md §5 for the run-length rule).
+//!
+//! A sweep file names a base scene (a scene file's contents under `[scene]`), a grid of K_c and
+//! shear rates, which signal the figures classify, and two fidelity levels. Every cell is one
+//! resolved scene; its identity is a content hash of that scene, the seed, the engine version and
+//! the cell rules, so a finished cell is never recomputed and a changed one always is.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use slipmap_engine::{Scene, Stiffness, ENGINE_VERSION};
+
+/// Version of the cell rules (run length, discard, early stop, classification): part of every
+/// cell hash, bumped whenever a rule changes what a cell computes.
+pub const CELL_RULES: &str = "cells/1";
+
+/// Force drop of one stick-slip cycle measured in LAMMPS (PHYSICS.md §5), for the run length.
+pub const CYCLE_DROP_DYN: f64 = 0.4;
+
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {message}")]
+pub struct SweepError {
+    pub file: String,
+    pub message: String,
+}
+
+/// What a sweep file holds.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Short name (also the output folder's identity).
+    pub name: String,
+    /// Figure title.
+    pub title: String,
+    /// A scene file's contents: `preset = "..."` and overrides.
+    pub scene: toml::Table,
+    pub grid: Grid,
+    #[serde(default)]
+    pub classify: ClassifySpec,
+    pub fidelity: BTreeMap<String, Fidelity>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Grid {
+    /// K_c values (g/s²): positive numbers or "inf".
+    pub kc_g_s2: Vec<toml::Value>,
+    /// Shear rates V/d (d/s), > 0.
+    pub rate_d_s: Vec<f64>,
+}
+
+/// Which force the figures classify. Both are classified and kept in every cell.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SignalChoice {
+    /// The grains' force on the cover, F_res: what the paper classifies.
+    #[default]
+    Grains,
+    /// The spring force: what an experiment records.
+    Spring,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ClassifySpec {
+    #[serde(default)]
+    pub signal: SignalChoice,
+}
+
+/// A fidelity level: plain settings, so the accuracy study can tune them.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Fidelity {
+    /// dt = t_c / dt_fraction.
+    pub dt_fraction: f64,
+    /// Stick-slip cycles to simulate after the discarded start.
+    pub cycles: f64,
+    /// Bounds on the simulated shear time (s).
+    pub min_duration_s: f64,
+    pub max_duration_s: f64,
+    /// Packing seeds per cell (1..=seeds).
+    pub seeds: u64,
+    /// Stop a cell early once the streaming classifier has settled.
+    pub early_stop: bool,
+}
+
+/// One cell to run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Cell {
+    pub kc: Stiffness,
+    pub rate: f64,
+    pub seed: u64,
+    /// The resolved scene (drive, ramp, duration, seed included).
+    pub scene: Scene,
+    /// Seconds discarded at the start (the ramp and the start-up ringing).
+    pub discard_s: f64,
+    /// Expected cycle time (s) by the rule below.
+    pub cycle_s: f64,
+    pub early_stop: bool,
+    pub hash: String,
+}
+
+/// A validated sweep: its cells in canonical order (K_c ascending with ∞ last, rate, seed).
+#[derive(Clone, Debug)]
+pub struct SweepPlan {
+    pub file: SweepFile,
+    pub fidelity_name: String,
+    pub fidelity: Fidelity,
+    pub signal: SignalChoice,
+    pub cells: Vec<Cell>,
+}
+
+/// Overrides from the command line.
+#[derive(Clone, Debug, Default)]
+pub struct GridOverride {
+    pub kc: Option<Vec<Stiffness>>,
+    pub rates: Option<Vec<f64>>,
+    pub seeds: Option<u64>,
+    pub signal: Option<SignalChoice>,
+}
+
+impl SweepFile {
+    pub fn from_path(path: &Path) -> Result<SweepFile, SweepError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SweepError { file: path.display().to_string(), message: format!("cannot read: {e}") })?;
+        SweepFile::from_str(&text, &path.display().to_string())
+    }
+
+    pub fn from_str(text: &str, origin: &str) -> Result<SweepFile, SweepError> {
+        toml::from_str(text).map_err(|e: toml::de::Error| SweepError { file: origin.into(), message: e.to_string() })
+    }
+}
+
+/// The rule for how long a cell runs (README "Sweeps"):
+/// - T_spring = 2π√(M_c/K_c); expected cycle T = max(ΔF/(K_c V), T_spring) with ΔF = 0.4 dyn
+///   for a spring, T = 2d/V (the washboard) for K_c = ∞;
+/// - the drive starts smoothly over a ramp of min(T_spring, 10 s) (2d/V, capped at 2 s, for ∞), and
+///   the ramp plus two relaxation times (T_spring, or 2d/V) are discarded;
+/// - duration = clamp(discard + cycles · T, min, max).
+pub fn run_length(scene: &Scene, kc: Stiffness, rate: f64, f: &Fidelity) -> (f64, f64, f64, f64) {
+    let d = scene.cell.diameter_cm;
+    let v = rate * d;
+    let washboard = 2.0 * d / v;
+    let (cycle, ramp, relax) = match kc {
+        Stiffness::Finite(k) => {
+            let t_spring = 2.0 * std::f64::consts::PI * (scene.cover.mass_g / k).sqrt();
+            ((CYCLE_DROP_DYN / (k * v)).max(t_spring), t_spring.min(10.0), t_spring)
+        }
+        Stiffness::Infinite => (washboard, washboard.min(2.0), washboard),
+    };
+    let discard = ramp + 2.0 * relax;
+    let duration = (discard + f.cycles * cycle).clamp(f.min_duration_s, f.max_duration_s);
+    (duration, ramp, discard.min(0.5 * duration), cycle)
+}
+
+impl SweepPlan {
+    pub fn new(file: SweepFile, origin: &str, fidelity: &str, ov: &GridOverride) -> Result<SweepPlan, SweepError> {
+        let err = |m: String| SweepError { file: origin.into(), message: m };
+        if file.name.trim().is_empty() || file.name.contains('/') {
+            return Err(err(format!("name = {:?}: expected a non-empty name without '/'", file.name)));
+        }
+        let fid = file.fidelity.get(fidelity).cloned().ok_or_else(|| {
+            err(format!("fidelity `{fidelity}` is not defined; defined: {}", file.fidelity.keys().cloned().collect::<Vec<_>>().join(", ")))
+        })?;
+        for (name, f) in &file.fidelity {
+            let ok = f.dt_fraction.is_finite() && f.dt_fraction >= 5.0
+                && f.cycles.is_finite() && f.cycles > 0.0
+                && f.min_duration_s.is_finite() && f.min_duration_s > 0.0
+                && f.max_duration_s.is_finite() && f.max_duration_s >= f.min_duration_s
+                && f.seeds >= 1;
+            if !ok {
+                return Err(err(format!(
+                    "[fidelity.{name}] is not accepted: expected dt_fraction >= 5, cycles > 0, 0 < min_duration_s <= max_duration_s, seeds >= 1"
+                )));
+            }
+        }
+        let kcs: Vec<Stiffness> = match &ov.kc {
+            Some(k) => k.clone(),
+            None => file
+                .grid
+                .kc_g_s2
+                .iter()
+                .map(|v| match v {
+                    toml::Value::Float(x) => Ok(if x.is_infinite() && *x > 0.0 { Stiffness::Infinite } else { Stiffness::Finite(*x) }),
+                    toml::Value::Integer(i) => Ok(Stiffness::Finite(*i as f64)),
+                    toml::Value::String(s) => s.parse::<Stiffness>().map_err(|e| err(format!("grid.kc_g_s2: {e}"))),
+                    other => Err(err(format!("grid.kc_g_s2 = {other}: expected a number > 0 or \"inf\""))),
+                })
+                .collect::<Result<_, _>>()?,
+        };
+        let rates = ov.rates.clone().unwrap_or_else(|| file.grid.rate_d_s.clone());
+        if kcs.is_empty() {
+            return Err(err("grid.kc_g_s2 is empty: give at least one K_c (g/s², or \"inf\")".into()));
+        }
+        if rates.is_empty() {
+            return Err(err("grid.rate_d_s is empty: give at least one shear rate (d/s)".into()));
+        }
+        for k in &kcs {
+            if let Stiffness::Finite(x) = k {
+                if !(x.is_finite() && *x > 0.0) {
+                    return Err(err(format!("grid.kc_g_s2 = {x}: expected a number > 0 (g/s²) or \"inf\"")));
+                }
+            }
+        }
+        for r in &rates {
+            if !(r.is_finite() && *r > 0.0) {
+                return Err(err(format!("grid.rate_d_s = {r}: expected a shear rate > 0 (d/s)")));
+            }
+        }
+        let seeds = ov.seeds.unwrap_or(fid.seeds);
+        if seeds == 0 {
+            return Err(err("--seeds 0: expected at least 1 seed".into()));
+        }
+        let scene_text = toml::to_string(&file.scene).map_err(|e| err(e.to_string()))?;
+        let base = Scene::from_toml_str(&scene_text, &format!("{origin} [scene]")).map_err(|e| err(e.to_string()))?;
+        let mut kcs = kcs;
+        kcs.sort_by(|a, b| kc_order(*a).total_cmp(&kc_order(*b)));
+        kcs.dedup();
+        let mut rates = rates;
+        rates.sort_by(f64::total_cmp);
+        rates.dedup();
+        let mut cells = Vec::new();
+        for &kc in &kcs {
+            for &rate in &rates {
+                for seed in 1..=seeds {
+                    let (duration, ramp, discard, cycle) = run_length(&base, kc, rate, &fid);
+                    let mut scene = base.clone();
+                    scene.drive.kc_g_s2 = kc;
+                    scene.drive.rate_d_s = rate;
+                    scene.drive.ramp_s = ramp;
+                    scene.run.duration_s = duration;
+                    scene.packing.seed = seed;
+                    scene.numerics.dt_fraction = fid.dt_fraction;
+                    scene.validate(origin).map_err(|e| err(e.to_string()))?;
+                    if let Err(r) = slipmap_engine::Plan::new(&scene, None) {
+                        return Err(err(format!("cell K_c = {kc}, rate = {rate}: {r}")));
+                    }
+                    let hash = cell_hash(&scene);
+                    cells.push(Cell { kc, rate, seed, scene, discard_s: discard, cycle_s: cycle, early_stop: fid.early_stop, hash });
+                }
+            }
+        }
+        Ok(SweepPlan { fidelity_name: fidelity.into(), fidelity: fid, signal: ov.signal.unwrap_or(file.classify.signal), file, cells })
+    }
+
+    /// The cells of shard `k` of `n` (every n-th cell in canonical order, starting at k).
+    pub fn shard(&self, k: usize, n: usize) -> Vec<&Cell> {
+        self.cells.iter().enumerate().filter(|(i, _)| i % n == k).map(|(_, c)| c).collect()
+    }
+}
+
+/// K_c sort key: ∞ after every finite value.
+pub fn kc_order(k: Stiffness) -> f64 {
+    match k {
+        Stiffness::Finite(x) => x,
+        Stiffness::Infinite => f64::INFINITY,
+    }
+}
+
+/// Content hash of a cell: resolved scene (seed inside), engine version, cell rules, classifier.
+pub fn cell_hash(scene: &Scene) -> String {
+    let mut h = Sha256::new();
+    h.update(ENGINE_VERSION.as_bytes());
+    h.update(CELL_RULES.as_bytes());
+    h.update(b"slipmap-classify/1");
+    h.update(scene.to_toml().as_bytes());
+    h.finalize().iter().take(16).map(|b| format!("{b:02x}")).collect()
+}
+
+/// Parse `K/N` (K from 0 to N−1).
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let (a, b) = s.split_once('/').ok_or_else(|| format!("--shard {s}: expected K/N, e.g. 0/4"))?;
+    let k: usize = a.trim().parse().map_err(|_| format!("--shard {s}: K must be an integer"))?;
+    let n: usize = b.trim().parse().map_err(|_| format!("--shard {s}: N must be an integer"))?;
+    if n == 0 || k >= n {
+        return Err(format!("--shard {s}: expected 0 <= K < N (K from 0 to N-1, as $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)"));
+    }
+    Ok((k, n))
+}
+
+/// The built-in sweeps (`sweeps/*.toml`), so `slipmap figures` needs no file.
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("fig1", include_str!("../../../sweeps/fig1.toml")),
+    ("fig2", include_str!("../../../sweeps/fig2.toml")),
+    ("fig3", include_str!("../../../sweeps/fig3.toml")),
+    ("fig4", include_str!("../../../sweeps/fig4.toml")),
+    ("nightly", include_str!("../../../sweeps/nightly.toml")),
+];
