@@ -20,8 +20,9 @@ pub const CELL_RULES: &str = "cells/1";
 pub const CYCLE_DROP_DYN: f64 = 0.4;
 
 #[derive(Debug, thiserror::Error)]
-#[error("{file}: {message}")]
+#[error("{}{message}", if file.is_empty() { String::new() } else { format!("{file}: ") })]
 pub struct SweepError {
+    /// The sweep file; empty when `message` already names it.
     pub file: String,
     pub message: String,
 }
@@ -214,7 +215,8 @@ impl SweepPlan {
             return Err(err("--seeds 0: expected at least 1 seed".into()));
         }
         let scene_text = toml::to_string(&file.scene).map_err(|e| err(e.to_string()))?;
-        let base = Scene::from_toml_str(&scene_text, &format!("{origin} [scene]")).map_err(|e| err(e.to_string()))?;
+        let base = Scene::from_toml_str(&scene_text, &format!("{origin} [scene]"))
+            .map_err(|e| SweepError { file: String::new(), message: e.to_string() })?;
         let mut kcs = kcs;
         kcs.sort_by(|a, b| kc_order(*a).total_cmp(&kc_order(*b)));
         kcs.dedup();

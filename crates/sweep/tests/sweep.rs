@@ -1,0 +1,201 @@
+//! Sweeps as their users rely on them: byte-identical diagrams whatever --jobs or the shard split,
+//! kill -9 then rerun equals never interrupted, bad sweep files refused before any cell runs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn slipmap(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_slipmap")).args(args).output().expect("the binary runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("slipmap-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A tiny sweep: 60 grains, short runs; 2 K_c × 3 rates = 6 cells.
+fn tiny(dir: &Path, name: &str) -> PathBuf {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(
+        &p,
+        format!(
+            r#"name = "{name}"
+title = "tiny test sweep"
+[scene]
+preset = "paper"
+[scene.cell]
+mobile_disks = 60
+disks_per_row = 10
+[scene.packing]
+settle_s = 0.3
+relax_s = 0.05
+cover_settle_s = 0.1
+[grid]
+kc_g_s2 = [10.0, "inf"]
+rate_d_s = [5.0, 20.0, 50.0]
+[fidelity.quick]
+dt_fraction = 50.0
+cycles = 4.0
+min_duration_s = 0.6
+max_duration_s = 1.2
+seeds = 1
+early_stop = true
+"#
+        ),
+    )
+    .unwrap();
+    p
+}
+
+fn run_sweep(sweep: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["sweep", sweep.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"];
+    args.extend_from_slice(extra);
+    slipmap(&args)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn diagram_bytes_do_not_depend_on_jobs_or_shards() {
+    let dir = tmp("jobs");
+    let sweep = tiny(&dir, "tiny");
+    let one = dir.join("one");
+    let two = dir.join("two");
+    let o = run_sweep(&sweep, &one, &["--jobs", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run_sweep(&sweep, &two, &["--jobs", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = std::fs::read(one.join("diagram.json")).unwrap();
+    assert_eq!(a, std::fs::read(two.join("diagram.json")).unwrap());
+    let d: serde_json::Value = serde_json::from_slice(&a).unwrap();
+    let cells = d["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 6);
+    assert!(cells.iter().any(|c| c["kc"] == "inf"));
+    for c in cells {
+        let r = c["region"].as_str().unwrap();
+        assert!(["I", "II", "III", "IV", "V", "undetermined"].contains(&r));
+        assert!(c["confidence"].is_number() && c["region_spring"].is_string());
+    }
+    // Three shards, merged: the same bytes.
+    let mut shard_dirs = Vec::new();
+    for k in 0..3 {
+        let s = dir.join(format!("shard{k}"));
+        let o = run_sweep(&sweep, &s, &["--shard", &format!("{k}/3"), "--jobs", "1"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        shard_dirs.push(s.display().to_string());
+    }
+    let merged = dir.join("merged");
+    let mut args = vec!["merge", "--out", merged.to_str().unwrap(), "--sweep", sweep.to_str().unwrap()];
+    args.extend(shard_dirs.iter().map(String::as_str));
+    let o = slipmap(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(a, std::fs::read(merged.join("diagram.json")).unwrap());
+    // A rerun skips every finished cell and changes nothing.
+    let t = Instant::now();
+    let o = run_sweep(&sweep, &two, &["--jobs", "2"]);
+    assert!(o.status.success());
+    assert!(t.elapsed() < Duration::from_secs(10));
+    assert_eq!(a, std::fs::read(two.join("diagram.json")).unwrap());
+}
+
+#[test]
+fn kill_9_at_any_moment_then_rerun_equals_an_uninterrupted_run() {
+    let dir = tmp("kill");
+    let sweep = tiny(&dir, "tiny");
+    let clean = dir.join("clean");
+    assert!(run_sweep(&sweep, &clean, &["--jobs", "2"]).status.success());
+    let want = std::fs::read(clean.join("diagram.json")).unwrap();
+    // Kill at several moments: during packing, mid-cells, late.
+    for (round, delay_ms) in [150u64, 700, 1500].into_iter().enumerate() {
+        let out = dir.join(format!("killed{round}"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_slipmap"))
+            .args(["sweep", sweep.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet", "--jobs", "2"])
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(delay_ms));
+        let _ = child.kill(); // SIGKILL
+        let _ = child.wait();
+        // Plant a corrupt cell too: it must be detected and recomputed.
+        if round == 1 {
+            std::fs::create_dir_all(out.join("cells")).unwrap();
+            let d: serde_json::Value = serde_json::from_slice(&want).unwrap();
+            let h = d["cells"][0]["hash"].as_str().unwrap();
+            std::fs::write(out.join("cells").join(format!("{h}.json")), b"{\"hash\": \"trunc").unwrap();
+        }
+        let o = run_sweep(&sweep, &out, &["--jobs", "2"]);
+        assert!(o.status.success(), "round {round}: {}", stderr(&o));
+        assert_eq!(want, std::fs::read(out.join("diagram.json")).unwrap(), "round {round}");
+    }
+}
+
+#[test]
+fn bad_sweeps_are_refused_before_any_cell_runs() {
+    let dir = tmp("bad");
+    let good = std::fs::read_to_string(tiny(&dir, "tiny")).unwrap();
+    let cases: Vec<(&str, String, Vec<&str>, &str)> = vec![
+        ("unknown", format!("colour = 1\n{good}"), vec![], "unknown field `colour`"),
+        ("empty", good.replace("rate_d_s = [5.0, 20.0, 50.0]", "rate_d_s = []"), vec![], "grid.rate_d_s is empty"),
+        ("negative", good.replace("rate_d_s = [5.0, 20.0, 50.0]", "rate_d_s = [5.0, -2.0]"), vec![], "grid.rate_d_s = -2"),
+        ("kc0", good.replace("kc_g_s2 = [10.0, \"inf\"]", "kc_g_s2 = [0.0]"), vec![], "grid.kc_g_s2 = 0"),
+        ("scene", good.replace("mobile_disks = 60", "mobile_disks = 60\nfoo = 2"), vec![], "unknown field `cell.foo`"),
+        ("shard", good.clone(), vec!["--shard", "3/2"], "0 <= K < N"),
+        ("fid", good.clone(), vec!["--fidelity", "slow"], "fidelity `slow` is not defined"),
+    ];
+    for (name, text, extra, needle) in cases {
+        let p = dir.join(format!("{name}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let out = dir.join(format!("out-{name}"));
+        let o = run_sweep(&p, &out, &extra);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{name}: expected {needle:?} in {}", stderr(&o));
+        assert!(!out.join("cells").exists() || std::fs::read_dir(out.join("cells")).unwrap().count() == 0, "{name}: a cell ran");
+    }
+    // A folder holding another sweep's cells.
+    let other = tiny(&dir, "other");
+    let out = dir.join("shared-out");
+    assert!(run_sweep(&tiny(&dir, "tiny"), &out, &["--rates", "50"]).status.success());
+    let o = run_sweep(&other, &out, &[]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("holds the cells of sweep"), "{}", stderr(&o));
+}
+
+#[test]
+fn diff_reports_changed_regions_and_exits_3() {
+    let dir = tmp("diff");
+    let sweep = tiny(&dir, "tiny");
+    let a = dir.join("a");
+    assert!(run_sweep(&sweep, &a, &["--rates", "50"]).status.success());
+    let o = slipmap(&["diff", a.to_str().unwrap(), a.to_str().unwrap(), "--out", dir.join("r0").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Change one region by hand in a copy.
+    let b = dir.join("b");
+    std::fs::create_dir_all(&b).unwrap();
+    let mut d: serde_json::Value = serde_json::from_slice(&std::fs::read(a.join("diagram.json")).unwrap()).unwrap();
+    let old = d["cells"][0]["region"].as_str().unwrap().to_string();
+    d["cells"][0]["region"] = serde_json::json!(if old == "V" { "II" } else { "V" });
+    std::fs::write(b.join("diagram.json"), serde_json::to_vec(&d).unwrap()).unwrap();
+    let r = dir.join("r1");
+    let o = slipmap(&["diff", a.to_str().unwrap(), b.to_str().unwrap(), "--out", r.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(3));
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(r.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["changed"].as_array().unwrap().len(), 1);
+    assert!(std::fs::read_to_string(r.join("report.md")).unwrap().contains("1 cell(s) changed region"));
+}
+
+#[test]
+fn plot_draws_png_and_svg() {
+    let dir = tmp("plot");
+    let sweep = tiny(&dir, "tiny");
+    let a = dir.join("a");
+    assert!(run_sweep(&sweep, &a, &["--rates", "50"]).status.success());
+    let o = slipmap(&["plot", a.to_str().unwrap(), "--overlay", "0.407"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::metadata(a.join("tiny.png")).unwrap().len() > 5000);
+    let svg = std::fs::read_to_string(a.join("tiny.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("∞"));
+}
