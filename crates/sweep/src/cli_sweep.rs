@@ -73,6 +73,9 @@ pub struct SweepArgs {
     /// Also draw DIR/<name>.png and .svg.
     #[arg(long)]
     pub plot: bool,
+    /// List the cells with their planned length and the estimated cost, and run nothing.
+    #[arg(long)]
+    pub dry_run: bool,
 }
 
 pub fn load_plan(sweep: &str, grid: &GridArgs) -> Result<SweepPlan, Failure> {
@@ -93,6 +96,18 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         Some((k, n)) => plan.shard(k, n),
         None => plan.cells.iter().collect(),
     };
+    if a.dry_run {
+        let mut total = 0.0;
+        println!("{}: {} cells ({} fidelity)", plan.file.name, cells.len(), plan.fidelity_name);
+        println!("{:>10} {:>9} {:>5} {:>10} {:>10} {:>10}", "K_c g/s²", "rate d/s", "seed", "shear s", "discard s", "est. s");
+        for c in &cells {
+            let pf = slipmap_engine::preflight(&c.scene, None);
+            total += pf.estimated_wall_s;
+            println!("{:>10} {:>9} {:>5} {:>10.1} {:>10.1} {:>10.1}", c.kc.to_string(), c.rate, c.seed, c.scene.run.duration_s, c.discard_s, pf.estimated_wall_s);
+        }
+        println!("estimated {:.0} core-seconds before early stopping ({:.0} s on {} job(s)); packings are shared, so fewer preparations run", total, total / a.jobs.max(1) as f64, a.jobs);
+        return Ok(());
+    }
     let t = Instant::now();
     runner::claim(&layout, &plan).map_err(input_error)?;
     let records = runner::run_cells(&plan, &cells, &layout, a.jobs, a.quiet)?;

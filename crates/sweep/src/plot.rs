@@ -38,21 +38,43 @@ pub fn series_rate(kc: f64, kd: f64, m: f64) -> f64 {
     (ke / m).sqrt() / (2.0 * std::f64::consts::PI)
 }
 
+fn marker<DB: DrawingBackend>(region: Region, failed: bool, p: (i32, i32)) -> DynElement<'static, DB, (i32, i32)> {
+    let col = colour(region);
+    if failed {
+        return Cross::new(p, 6, BLACK.stroke_width(2)).into_dyn();
+    }
+    match region {
+        Region::I => Circle::new(p, 9, col.filled()).into_dyn(),
+        Region::II => TriangleMarker::new(p, 10, col.filled()).into_dyn(),
+        Region::III => Cross::new(p, 9, col.stroke_width(4)).into_dyn(),
+        Region::IV => Rectangle::new([(p.0 - 8, p.1 - 8), (p.0 + 8, p.1 + 8)], col.filled()).into_dyn(),
+        Region::V => Circle::new(p, 9, col.stroke_width(3)).into_dyn(),
+        Region::Undetermined => Circle::new(p, 4, col.filled()).into_dyn(),
+    }
+}
+
 fn draw_diagram<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, d: &Diagram, overlay: Option<f64>) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
 {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{x:?}");
     crate::cli_classify::font();
-    area.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    area.fill(&WHITE).map_err(e)?;
+    let (w, _) = area.dim_in_pixel();
+    let (left, right) = area.split_horizontally(w.saturating_sub(260));
     let (rmin, rmax) = d.cells.iter().fold((f64::INFINITY, 0.0f64), |(a, b), c| (a.min(c.rate), b.max(c.rate)));
     let (rmin, rmax) = if rmin.is_finite() { (rmin / 2.0, rmax * 2.0) } else { (0.1, 1000.0) };
-    let mut chart = ChartBuilder::on(area)
-        .caption(format!("{} — {} fidelity, classifying the {} force", d.title, d.fidelity, match d.signal { crate::plan::SignalChoice::Grains => "grains'", crate::plan::SignalChoice::Spring => "spring" }), ("sans-serif", 20))
+    let signal = match d.signal {
+        crate::plan::SignalChoice::Grains => "grains' force",
+        crate::plan::SignalChoice::Spring => "spring force",
+    };
+    let mut chart = ChartBuilder::on(&left)
+        .caption(format!("{} ({} fidelity, {signal})", d.title, d.fidelity), ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d((rmin..rmax).log_scale(), (0.3f64..300.0).log_scale())
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        .build_cartesian_2d((rmin..rmax).log_scale(), (0.2f64..300.0).log_scale())
+        .map_err(e)?;
     chart
         .configure_mesh()
         .x_desc("shear rate V/d (d/s)")
@@ -60,51 +82,49 @@ where
         .y_label_formatter(&|y| if (*y - INF_AT).abs() < 1e-9 { "∞".into() } else { format!("{y}") })
         .label_style(("sans-serif", 15))
         .draw()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        .map_err(e)?;
     if let Some(kd) = overlay {
-        let m = 2.539; // cover + grains (g), PHYSICS.md §6
+        // PHYSICS.md §6: the K_c ~ K_d line, and V/d = √(K_e/M)/2π where it falls in range.
+        let m = 2.539;
         let pts: Vec<(f64, f64)> = (0..200)
-            .map(|i| 0.3 * (1000.0f64).powf(i as f64 / 199.0))
+            .map(|i| 0.2 * (1500.0f64).powf(i as f64 / 199.0))
             .map(|kc| (series_rate(kc, kd, m), kc))
             .filter(|p| p.0 > rmin && p.0 < rmax)
             .collect();
+        chart.draw_series(LineSeries::new(pts, BLACK.stroke_width(1))).map_err(e)?;
+        chart.draw_series(LineSeries::new(vec![(rmin, kd), (rmax, kd)], BLACK.mix(0.6).stroke_width(1))).map_err(e)?;
         chart
-            .draw_series(LineSeries::new(pts, BLACK.stroke_width(1)))
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?
-            .label(format!("springs in series: V/d = √(K_e/M)/2π, K_d = {kd}"))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-        chart
-            .draw_series(LineSeries::new(vec![(rmin, kd), (rmax, kd)], BLACK.mix(0.5).stroke_width(1)))
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            .draw_series(std::iter::once(Text::new(format!("K_c = K_d = {kd:.3}"), (rmin * 1.1, kd * 1.12), ("sans-serif", 13))))
+            .map_err(e)?;
     }
-    for region in [Region::I, Region::II, Region::III, Region::IV, Region::V, Region::Undetermined] {
-        let pts: Vec<(f64, f64)> = d.cells.iter().filter(|c| c.region == region).map(|c| (c.rate, kc_y(c.kc))).collect();
-        let col = colour(region);
-        let series = chart
-            .draw_series(pts.iter().map(|&p| -> DynElement<DB, (f64, f64)> {
-                match region {
-                    Region::I => Circle::new(p, 9, col.filled()).into_dyn(),
-                    Region::II => TriangleMarker::new(p, 10, col.filled()).into_dyn(),
-                    Region::III => Cross::new(p, 9, col.stroke_width(3)).into_dyn(),
-                    Region::IV => Rectangle::new([(p.0 / 1.08, p.1 / 1.08), (p.0 * 1.08, p.1 * 1.08)], col.filled()).into_dyn(),
-                    Region::V => Circle::new(p, 9, col.stroke_width(3)).into_dyn(),
-                    Region::Undetermined => Circle::new(p, 4, col.filled()).into_dyn(),
-                }
-            }))
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-        if !pts.is_empty() {
-            let label = if region == Region::Undetermined { "undetermined".to_string() } else { format!("region {region}") };
-            series.label(label).legend(move |(x, y)| Circle::new((x + 10, y), 6, col.filled()));
-        }
+    for c in &d.cells {
+        let y = kc_y(c.kc);
+        let failed = c.status != "ok";
+        let p = chart.backend_coord(&(c.rate, y));
+        left.draw(&marker::<DB>(c.region, failed, p)).map_err(e)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+    // Legend beside the chart.
+    let mut rows: Vec<(Region, bool, String)> = [Region::I, Region::II, Region::III, Region::IV, Region::V]
+        .into_iter()
+        .map(|r| (r, false, format!("region {r}")))
+        .collect();
+    rows.push((Region::Undetermined, false, "undetermined (too short)".into()));
+    rows.push((Region::Undetermined, true, "stopped: overlap > d/4".into()));
+    for (k, (r, failed, label)) in rows.iter().enumerate() {
+        let y = 80 + 32 * k as i32;
+        right.draw(&marker::<DB>(*r, *failed, (20, y))).map_err(e)?;
+        right.draw(&Text::new(label.clone(), (40, y - 8), ("sans-serif", 15))).map_err(e)?;
+    }
+    let n = |f: &dyn Fn(&crate::runner::DiagramCell) -> bool| d.cells.iter().filter(|c| f(c)).count();
+    let notes = [
+        format!("{} cells", d.cells.len()),
+        format!("{} stopped early (settled)", n(&|c| c.stopped_early)),
+        format!("{} stopped by the guard", n(&|c| c.status != "ok")),
+        "∞ = constant velocity".to_string(),
+    ];
+    for (k, t) in notes.iter().enumerate() {
+        right.draw(&Text::new(t.clone(), (10, 80 + 32 * rows.len() as i32 + 20 + 22 * k as i32), ("sans-serif", 13))).map_err(e)?;
+    }
     Ok(())
 }
 
@@ -116,12 +136,12 @@ pub fn plot_diagram(d: &Diagram, out_stem: &Path, overlay: Option<f64>) -> anyho
     let png = out_stem.with_extension("png");
     let svg = out_stem.with_extension("svg");
     {
-        let root = BitMapBackend::new(&png, (1000, 700)).into_drawing_area();
+        let root = BitMapBackend::new(&png, (1200, 700)).into_drawing_area();
         draw_diagram(&root, &first, overlay)?;
         root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     }
     {
-        let root = SVGBackend::new(&svg, (1000, 700)).into_drawing_area();
+        let root = SVGBackend::new(&svg, (1200, 700)).into_drawing_area();
         draw_diagram(&root, &first, overlay)?;
         root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
     }
