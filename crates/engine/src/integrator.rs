@@ -274,17 +274,30 @@ impl Engine {
             w.torque.iter_mut().for_each(|t| *t = 0.0);
         }
         let len = w.length;
-        let (x, y, vx, vy, om, rad, invm) = (&w.x, &w.y, &w.vx, &w.vy, &w.omega, &w.radius, &w.inv_mass);
+        let (x, y, vx, vy, om, rad) = (&w.x, &w.y, &w.vx, &w.vy, &w.omega, &w.radius);
         let (fxs, fys, tqs) = (&mut w.fx, &mut w.fy, &mut w.torque);
         let mu = m.friction.mu();
         let mut worst = 0.0f64;
+        // Pairs come sorted by i: sum disk i's force and torque in registers and store once per i
+        // (no read-modify-write chain through memory from one pair to the next).
+        let (mut cur, mut ax, mut ay, mut at) = (usize::MAX, 0.0, 0.0, 0.0);
         for k in 0..nl.pi.len() {
             let i = nl.pi[k] as usize;
             let j = nl.pj[k] as usize;
+            if i != cur {
+                if cur != usize::MAX {
+                    fxs[cur] += ax;
+                    fys[cur] += ay;
+                    if R::ON {
+                        tqs[cur] += at;
+                    }
+                }
+                (cur, ax, ay, at) = (i, 0.0, 0.0, 0.0);
+            }
             let dx = crate::world::wrap(x[i] - x[j], len);
             let dy = y[i] - y[j];
             let rsq = dx * dx + dy * dy;
-            let rsum = rad[i] + rad[j];
+            let rsum = nl.rsum[k];
             let touching = rsq < rsum * rsum;
             if !touching {
                 // Contact lost: the tangential spring is reset (paper, below eq. 4).
@@ -299,8 +312,8 @@ impl Engine {
                         nl.bonded[k] = false;
                     } else {
                         let f = m.cohesion.force(r, rsum, range) / r;
-                        fxs[i] -= f * dx;
-                        fys[i] -= f * dy;
+                        ax -= f * dx;
+                        ay -= f * dy;
                         fxs[j] += f * dx;
                         fys[j] += f * dy;
                     }
@@ -314,7 +327,7 @@ impl Engine {
             let vrx = vx[i] - vx[j];
             let vry = vy[i] - vy[j];
             let vn = vrx * nx + vry * ny;
-            let meff = 1.0 / (invm[i] + invm[j]);
+            let meff = nl.meff[k];
             let (f_spring, c_n) = m.law.normal(r, rsum, meff);
             // Normal force along n (repulsive > 0): spring minus dashpot (eq. 1).
             let mut fn_ = f_spring - c_n * vn;
@@ -348,12 +361,13 @@ impl Engine {
                 let (kt, c_t) = m.law.tangential(r, rsum, meff);
                 let mut fsx = -(kt * sx + c_t * vtx);
                 let mut fsy = -(kt * sy + c_t * vty);
-                let fs = (fsx * fsx + fsy * fsy).sqrt();
+                let fs2 = fsx * fsx + fsy * fsy;
                 let cap = mu * fn_.abs();
-                if fs > cap {
+                // Compare squares: the square root is needed only for a sliding contact.
+                if fs2 > cap * cap {
                     // Coulomb: |f_t| ≤ μ|f_n|; the spring slips to the length that gives the cap.
                     if shr_mag2 != 0.0 {
-                        let ratio = cap / fs;
+                        let ratio = cap / fs2.sqrt();
                         let ct = c_t / kt;
                         sx = ratio * (sx + ct * vtx) - ct * vtx;
                         sy = ratio * (sy + ct * vty) - ct * vty;
@@ -370,14 +384,21 @@ impl Engine {
                 fy += fsy;
                 if R::ON {
                     let tor = nx * fsy - ny * fsx;
-                    tqs[i] -= rad[i] * tor;
+                    at -= rad[i] * tor;
                     tqs[j] -= rad[j] * tor;
                 }
             }
-            fxs[i] += fx;
-            fys[i] += fy;
+            ax += fx;
+            ay += fy;
             fxs[j] -= fx;
             fys[j] -= fy;
+        }
+        if cur != usize::MAX {
+            fxs[cur] += ax;
+            fys[cur] += ay;
+            if R::ON {
+                tqs[cur] += at;
+            }
         }
         worst
     }

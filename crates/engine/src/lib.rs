@@ -69,7 +69,8 @@ use law::{dispatch, Cohesion, ContactLaw, Drive, Friction, Gravity, Model, Model
 use serde::{Deserialize, Serialize};
 
 /// Engine version: part of every packing key and cell hash, so a new engine never reuses old results.
-pub const ENGINE_VERSION: &str = concat!("slipmap-engine ", env!("CARGO_PKG_VERSION"));
+/// The `+nN` suffix is bumped whenever a change alters the numbers a run produces.
+pub const ENGINE_VERSION: &str = concat!("slipmap-engine ", env!("CARGO_PKG_VERSION"), "+n2");
 
 /// What a shear run did.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

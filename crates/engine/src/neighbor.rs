@@ -19,6 +19,10 @@ pub struct NeighborList {
     pub shear_y: Vec<f64>,
     /// Cohesion bond present (PHYSICS.md §2.5).
     pub bonded: Vec<bool>,
+    /// Per pair, computed once per rebuild: sum of radii (d̄) and reduced mass m_i m_j/(m_i + m_j)
+    /// (m_i for a frozen partner), so the step does no division for them.
+    pub rsum: Vec<f64>,
+    pub meff: Vec<f64>,
     /// Positions at the last build, for the displacement check.
     x_built: Vec<f64>,
     y_built: Vec<f64>,
@@ -82,6 +86,13 @@ impl NeighborList {
             self.candidates_cells(w, ncx, cutoff);
         }
         self.carry_history();
+        self.rsum.clear();
+        self.meff.clear();
+        for k in 0..self.pi.len() {
+            let (i, j) = (self.pi[k] as usize, self.pj[k] as usize);
+            self.rsum.push(w.radius[i] + w.radius[j]);
+            self.meff.push(1.0 / (w.inv_mass[i] + w.inv_mass[j]));
+        }
         self.x_built.clear();
         self.x_built.extend_from_slice(&w.x);
         self.y_built.clear();

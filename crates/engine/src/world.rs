@@ -168,9 +168,17 @@ impl World {
     pub fn place_cover_disks(&mut self) {
         let Some(c) = &self.cover else { return };
         let len = self.length;
+        // The body's x is unwrapped: bring it into [0, L) once, then each disk needs one compare.
+        let base = c.x.rem_euclid(len);
         for (k, &(ox, oy)) in c.offsets.iter().enumerate() {
             let i = self.n_mobile + k;
-            self.x[i] = (c.x + ox).rem_euclid(len);
+            let mut x = base + ox;
+            if x >= len {
+                x -= len;
+            } else if x < 0.0 {
+                x += len;
+            }
+            self.x[i] = x;
             self.y[i] = c.y + oy;
             self.vx[i] = c.vx;
             self.vy[i] = c.vy;
