@@ -220,24 +220,29 @@ impl World {
         e
     }
 
-    /// Largest and mean overlap over touching pairs, in units of the pair's mean diameter.
-    pub fn overlap_stats(&self) -> (f64, f64) {
-        let (mut max, mut sum, mut n) = (0.0f64, 0.0, 0usize);
+    /// Every touching simulated pair (lower index mobile), by brute force (diagnostics and
+    /// pictures, not the step): (i, j, x_j − x_i minimum image, y_j − y_i, overlap in cm).
+    pub fn touching_pairs(&self) -> Vec<(usize, usize, f64, f64, f64)> {
+        let mut out = Vec::new();
         for i in 0..self.n_mobile {
             for j in i + 1..self.len() {
-                let dx = self.wrap_dx(self.x[i] - self.x[j]);
-                let dy = self.y[i] - self.y[j];
+                let dx = self.wrap_dx(self.x[j] - self.x[i]);
+                let dy = self.y[j] - self.y[i];
                 let rsum = self.radius[i] + self.radius[j];
                 let r = (dx * dx + dy * dy).sqrt();
                 if r < rsum {
-                    let o = (rsum - r) / rsum;
-                    max = max.max(o);
-                    sum += o;
-                    n += 1;
+                    out.push((i, j, dx, dy, rsum - r));
                 }
             }
         }
-        (max, if n > 0 { sum / n as f64 } else { 0.0 })
+        out
+    }
+
+    /// Largest and mean overlap over touching pairs, in units of the pair's mean diameter.
+    pub fn overlap_stats(&self) -> (f64, f64) {
+        let o: Vec<f64> = self.touching_pairs().iter().map(|&(i, j, _, _, d)| d / (self.radius[i] + self.radius[j])).collect();
+        let max = o.iter().cloned().fold(0.0, f64::max);
+        (max, if o.is_empty() { 0.0 } else { o.iter().sum::<f64>() / o.len() as f64 })
     }
 
     /// Highest top edge of the mobile disks (cm).

@@ -52,21 +52,8 @@ pub fn snapshot_png(path: &Path, w: &World, kn: f64) -> anyhow::Result<()> {
             root.draw(&Circle::new(px(w.x[i], w.y[i]), r, colour.filled()))?;
         }
         // Force chains: every touching pair, mobile first (as in the engine's pair rule).
-        let mut chains = Vec::new();
-        let mut fmax = 0.0f64;
-        for i in 0..w.n_mobile {
-            for j in i + 1..w.len() {
-                let dx = w.wrap_dx(w.x[j] - w.x[i]);
-                let dy = w.y[j] - w.y[i];
-                let rsum = w.radius[i] + w.radius[j];
-                let r = (dx * dx + dy * dy).sqrt();
-                if r < rsum {
-                    let f = kn * (rsum - r);
-                    fmax = fmax.max(f);
-                    chains.push((i, dx, dy, f));
-                }
-            }
-        }
+        let chains: Vec<(usize, f64, f64, f64)> = w.touching_pairs().into_iter().map(|(i, _, dx, dy, o)| (i, dx, dy, kn * o)).collect();
+        let fmax = chains.iter().map(|c| c.3).fold(0.0f64, f64::max);
         for (i, dx, dy, f) in chains {
             let width = (1.0 + 9.0 * f / fmax.max(1e-300)) as u32;
             let a = px(w.x[i], w.y[i]);
