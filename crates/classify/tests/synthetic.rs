@@ -2,11 +2,11 @@
 //! from the classifier): calibration on one set of seeds, accuracy on another.
 //!
 //! - V   regular in shape and time: a sawtooth (linear loading, quick slip) or a smooth oscillation
-//!       with a fixed period and a fixed form.
+//!   with a fixed period and a fixed form.
 //! - IV  regular in shape, irregular in time: the same sawtooth with log-normal waiting times
-//!       (constant loading rate, so drop sizes follow the waiting times).
+//!   (constant loading rate, so drop sizes follow the waiting times).
 //! - I   regular in time, noisy in shape: a fixed period whose every cycle has a different,
-//!       random form (random harmonics, random slip position, amplitude scatter).
+//!   random form (random harmonics, random slip position, amplitude scatter).
 //! - II  irregular in time and shape: random waiting times *and* random forms, or red noise.
 //! - III curved (saturating) loading and S-shaped slips, irregular in time.
 //!
@@ -62,8 +62,8 @@ pub fn generate(region: Region, seed: u64) -> ShearSignal {
                 let a = amp * (1.0 + 0.35 * gauss(&mut rng)).max(0.3);
                 let h2 = rng.gen_range(-0.6..0.6);
                 let h3 = rng.gen_range(-0.5..0.5);
-                let ph2 = rng.gen_range(0.0..6.28);
-                let ph3 = rng.gen_range(0.0..6.28);
+                let ph2 = rng.gen_range(0.0..std::f64::consts::TAU);
+                let ph3 = rng.gen_range(0.0..std::f64::consts::TAU);
                 let wiggle = rng.gen_range(0.05..0.25);
                 let wf = rng.gen_range(4.0..9.0);
                 for k in 0..len {

@@ -62,6 +62,7 @@ impl NeighborList {
         for i in 0..w.len() {
             let dx = w.wrap_dx(w.x[i] - self.x_built[i]);
             let dy = w.y[i] - self.y_built[i];
+            #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must compare as "moved too far"
             if !(dx * dx + dy * dy <= lim) {
                 return true;
             }

@@ -5,8 +5,7 @@ use slipmap_engine::{prepare, shear, CsvSink, Packing, Plan, RunError, Scene, Sc
 
 /// A small, quick cell: 60 grains in rows of 10, with `key=value` overrides.
 fn small(sets: &[&str]) -> Scene {
-    let text = format!(
-        r#"
+    let text = r#"
 preset = "paper"
 [cell]
 mobile_disks = 60
@@ -17,10 +16,9 @@ relax_s = 0.1
 cover_settle_s = 0.2
 [run]
 duration_s = 0.3
-"#
-    );
+"#;
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    Scene::from_toml_str(&text, "small.toml").unwrap().with_overrides(&sets).unwrap()
+    Scene::from_toml_str(text, "small.toml").unwrap().with_overrides(&sets).unwrap()
 }
 
 fn csv_of(plan: &Plan, packing: &Packing) -> Vec<u8> {

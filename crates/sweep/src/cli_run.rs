@@ -322,7 +322,7 @@ pub fn export_lammps(a: ExportArgs) -> Result<(), Failure> {
     );
     for line in SHEARCELL_IN.lines() {
         let set = vars.iter().find(|(name, _)| {
-            line.strip_prefix("variable ").map(|r| r.trim_start().split_whitespace().next() == Some(name)).unwrap_or(false)
+            line.strip_prefix("variable ").map(|r| r.split_whitespace().next() == Some(name)).unwrap_or(false)
                 && line.contains(" index ")
         });
         match set {
