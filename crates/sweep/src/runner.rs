@@ -266,7 +266,11 @@ pub fn run_cells(plan: &SweepPlan, cells: &[&Cell], layout: &Layout, jobs: usize
             }
         }
     }
-    let todo: Vec<&Cell> = cells.iter().copied().filter(|c| load_cell(layout, &c.hash).is_none()).collect();
+    let mut todo: Vec<&Cell> = cells.iter().copied().filter(|c| load_cell(layout, &c.hash).is_none()).collect();
+    // Longest cells first, one cell per task: the last cells to finish are short ones, so both
+    // threads stay busy to the end. The order of work never reaches the results.
+    let cost = |c: &Cell| slipmap_engine::preflight(&c.scene, None).estimated_wall_s;
+    todo.sort_by(|a, b| cost(b).total_cmp(&cost(a)).then_with(|| a.hash.cmp(&b.hash)));
     let show = !quiet && std::io::stderr().is_terminal();
     let bar = if show { ProgressBar::new(cells.len() as u64) } else { ProgressBar::hidden() };
     bar.set_style(
@@ -282,6 +286,7 @@ pub fn run_cells(plan: &SweepPlan, cells: &[&Cell], layout: &Layout, jobs: usize
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs.max(1)).build()?;
     let results: Vec<anyhow::Result<()>> = pool.install(|| {
         todo.par_iter()
+            .with_max_len(1)
             .map(|cell| {
                 let n = running.fetch_add(1, Ordering::SeqCst) + 1;
                 bar.set_message(format!("{n} running"));
