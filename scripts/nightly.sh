@@ -5,13 +5,14 @@
 #
 #   scripts/nightly.sh [RESULTS_DIR]        (default: results/nightly)
 #   FIDELITY=full JOBS=8 scripts/nightly.sh
+#   SWEEP=path/to/other.toml DATE=2026-12-11 scripts/nightly.sh   (another sweep; a given date)
 #
 # cron (02:00 every night):
 #   0 2 * * * cd /path/to/slipmap && scripts/nightly.sh >> results/nightly/cron.log 2>&1
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 base=${1:-$top/results/nightly}
-today=$(date +%Y-%m-%d)
+today=${DATE:-$(date +%Y-%m-%d)}
 out=$base/$today
 mkdir -p "$base"
 cargo build --release --quiet --manifest-path "$top/Cargo.toml"
@@ -22,7 +23,7 @@ if [ -n "$prev" ] && [ ! -d "$out/cells" ]; then
   mkdir -p "$out"
   cp -r "$prev/cells" "$prev/packings" "$prev/sweep.json" "$out/" 2>/dev/null || true
 fi
-"$slipmap" sweep "$top/sweeps/nightly.toml" --out "$out" --fidelity "${FIDELITY:-quick}" --jobs "${JOBS:-$(nproc)}" --quiet --plot
+"$slipmap" sweep "${SWEEP:-$top/sweeps/nightly.toml}" --out "$out" --fidelity "${FIDELITY:-quick}" --jobs "${JOBS:-$(nproc)}" --quiet --plot
 if [ -n "$prev" ]; then
   "$slipmap" diff "$prev" "$out" --out "$out"
 else
