@@ -139,6 +139,7 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
 fn write_plan(layout: &Layout, plan: &SweepPlan, shard: Option<(usize, usize)>) -> anyhow::Result<()> {
     let v = serde_json::json!({
         "sweep": plan.file.name,
+        "title": plan.file.title,
         "fidelity": plan.fidelity_name,
         "fidelity_settings": plan.fidelity,
         "signal": plan.signal,
@@ -161,9 +162,10 @@ pub struct MergeArgs {
     /// Where the merged diagram.json (and cells) go.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// The sweep file (or built-in name) the shards ran, with the same grid options.
+    /// The sweep file (or built-in name) the shards ran, with the same grid options; by default the
+    /// cell list recorded in the shards' plan.json.
     #[arg(long)]
-    pub sweep: String,
+    pub sweep: Option<String>,
     #[command(flatten)]
     pub grid: GridArgs,
     /// Shard output folders.
@@ -175,9 +177,49 @@ pub struct MergeArgs {
 }
 
 pub fn merge(a: MergeArgs) -> Result<(), Failure> {
-    let plan = load_plan(&a.sweep, &a.grid)?;
+    // The cell list: from the sweep file when given, else from the shards' plan.json (all equal).
+    let (head, order, kd) = match &a.sweep {
+        Some(sw) => {
+            let plan = load_plan(sw, &a.grid)?;
+            let order: Vec<String> = plan.cells.iter().map(|c| c.hash.clone()).collect();
+            let head = runner::DiagramHead {
+                sweep: plan.file.name.clone(),
+                title: plan.file.title.clone(),
+                fidelity: plan.fidelity_name.clone(),
+                signal: plan.signal,
+            };
+            (head, order, Some(kd_of(&plan)))
+        }
+        None => {
+            let mut found: Option<(serde_json::Value, Vec<String>)> = None;
+            for shard in &a.shards {
+                let p = shard.join("plan.json");
+                let v: serde_json::Value = fs::read(&p)
+                    .ok()
+                    .and_then(|b| serde_json::from_slice(&b).ok())
+                    .ok_or_else(|| input_error(anyhow!("{}: missing or unreadable; give --sweep", p.display())))?;
+                let cells: Vec<String> = v["all_cells"].as_array().map(|a| a.iter().filter_map(|h| h.as_str().map(String::from)).collect()).unwrap_or_default();
+                match &found {
+                    Some((first, c)) if *c != cells || first["sweep"] != v["sweep"] => {
+                        return Err(input_error(anyhow!("{}: another sweep or grid than the first shard's", shard.display())))
+                    }
+                    Some(_) => {}
+                    None => found = Some((v, cells)),
+                }
+            }
+            let (v, order) = found.ok_or_else(|| input_error(anyhow!("no shard folders given")))?;
+            let signal = if v["signal"] == "spring" { SignalChoice::Spring } else { SignalChoice::Grains };
+            let head = runner::DiagramHead {
+                sweep: v["sweep"].as_str().unwrap_or("").to_string(),
+                title: v["title"].as_str().unwrap_or("").to_string(),
+                fidelity: v["fidelity"].as_str().unwrap_or("").to_string(),
+                signal,
+            };
+            (head, order, None)
+        }
+    };
     let layout = Layout { dir: a.out.clone() };
-    runner::claim(&layout, &plan).map_err(input_error)?;
+    runner::claim_name(&layout, &head.sweep, &head.title).map_err(input_error)?;
     for shard in &a.shards {
         let sl = Layout { dir: shard.clone() };
         let Ok(rd) = fs::read_dir(sl.cells()) else {
@@ -194,21 +236,23 @@ pub fn merge(a: MergeArgs) -> Result<(), Failure> {
         }
     }
     let mut records: Vec<CellRecord> = Vec::new();
-    let mut missing = Vec::new();
-    for c in &plan.cells {
-        match runner::load_cell(&layout, &c.hash) {
+    let mut missing = 0;
+    for h in &order {
+        match runner::load_cell(&layout, h) {
             Some(r) => records.push(r),
-            None => missing.push(format!("K_c = {}, rate = {}, seed {}", c.kc, c.rate, c.seed)),
+            None => missing += 1,
         }
     }
-    if !missing.is_empty() {
-        return Err(anyhow!("{} cell(s) missing from the shards: {}", missing.len(), missing.join("; ")).into());
+    if missing > 0 {
+        return Err(anyhow!("{missing} of {} cell(s) missing from the shards: run the missing shards, then merge again", order.len()).into());
     }
-    let d = runner::diagram(&plan, &records);
+    let name = head.sweep.clone();
+    let d = runner::diagram_from(head, &order, &records);
     runner::write_diagram(&a.out, &d)?;
-    write_plan(&layout, &plan, None)?;
+    let v = serde_json::json!({ "sweep": d.sweep, "title": d.title, "fidelity": d.fidelity, "signal": d.signal, "shard": null, "all_cells": order });
+    crate::cli_run::write_atomic(&layout.dir.join("plan.json"), serde_json::to_string_pretty(&v)?.as_bytes())?;
     if a.plot {
-        crate::plot::plot_diagram(&d, &a.out.join(&plan.file.name), Some(kd_of(&plan)))?;
+        crate::plot::plot_diagram(&d, &a.out.join(&name), kd)?;
     }
     eprintln!("merged {} cells into {}", records.len(), a.out.join("diagram.json").display());
     Ok(())

@@ -103,9 +103,13 @@ pub fn load_cell(layout: &Layout, hash: &str) -> Option<CellRecord> {
 
 /// Check (or claim) the output folder for this sweep: a folder holding another sweep is refused.
 pub fn claim(layout: &Layout, plan: &SweepPlan) -> anyhow::Result<()> {
+    claim_name(layout, &plan.file.name, &plan.file.title)
+}
+
+pub fn claim_name(layout: &Layout, name: &str, title: &str) -> anyhow::Result<()> {
     fs::create_dir_all(layout.cells()).with_context(|| format!("cannot create {}", layout.cells().display()))?;
     let marker = layout.dir.join("sweep.json");
-    let me = serde_json::json!({ "sweep": plan.file.name, "title": plan.file.title });
+    let me = serde_json::json!({ "sweep": name, "title": title });
     if let Ok(bytes) = fs::read(&marker) {
         let other: serde_json::Value = serde_json::from_slice(&bytes).unwrap_or_default();
         if other["sweep"] != me["sweep"] {
@@ -344,14 +348,33 @@ pub struct DiagramCell {
     pub hash: String,
 }
 
+/// What a diagram says about its sweep, besides its cells.
+pub struct DiagramHead {
+    pub sweep: String,
+    pub title: String,
+    pub fidelity: String,
+    pub signal: SignalChoice,
+}
+
 pub fn diagram(plan: &SweepPlan, records: &[CellRecord]) -> Diagram {
+    let head = DiagramHead {
+        sweep: plan.file.name.clone(),
+        title: plan.file.title.clone(),
+        fidelity: plan.fidelity_name.clone(),
+        signal: plan.signal,
+    };
+    let order: Vec<String> = plan.cells.iter().map(|c| c.hash.clone()).collect();
+    diagram_from(head, &order, records)
+}
+
+/// The diagram of `records` in the canonical cell order `order` (hashes).
+pub fn diagram_from(head: DiagramHead, order: &[String], records: &[CellRecord]) -> Diagram {
     let by_hash: HashMap<&str, &CellRecord> = records.iter().map(|r| (r.hash.as_str(), r)).collect();
-    let cells = plan
-        .cells
+    let cells = order
         .iter()
-        .filter_map(|c| by_hash.get(c.hash.as_str()))
+        .filter_map(|h| by_hash.get(h.as_str()))
         .map(|r| {
-            let (region, confidence) = r.region(plan.signal);
+            let (region, confidence) = r.region(head.signal);
             DiagramCell {
                 kc: r.kc,
                 rate: r.rate,
@@ -372,10 +395,10 @@ pub fn diagram(plan: &SweepPlan, records: &[CellRecord]) -> Diagram {
         })
         .collect();
     Diagram {
-        sweep: plan.file.name.clone(),
-        title: plan.file.title.clone(),
-        fidelity: plan.fidelity_name.clone(),
-        signal: plan.signal,
+        sweep: head.sweep,
+        title: head.title,
+        fidelity: head.fidelity,
+        signal: head.signal,
         engine_version: slipmap_engine::ENGINE_VERSION.into(),
         cell_rules: CELL_RULES.into(),
         cells,

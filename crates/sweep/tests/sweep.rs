@@ -95,6 +95,18 @@ fn diagram_bytes_do_not_depend_on_jobs_or_shards() {
     let o = slipmap(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(a, std::fs::read(merged.join("diagram.json")).unwrap());
+    // Without --sweep: the cell list recorded by the shards.
+    let merged2 = dir.join("merged2");
+    let mut args = vec!["merge", "--out", merged2.to_str().unwrap()];
+    args.extend(shard_dirs.iter().map(String::as_str));
+    let o = slipmap(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(a, std::fs::read(merged2.join("diagram.json")).unwrap());
+    // A missing shard is an error, not a partial diagram.
+    let merged3 = dir.join("merged3");
+    let o = slipmap(&["merge", "--out", merged3.to_str().unwrap(), &shard_dirs[0], &shard_dirs[1]]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("missing from the shards"), "{}", stderr(&o));
     // A rerun skips every finished cell and changes nothing.
     let t = Instant::now();
     let o = run_sweep(&sweep, &two, &["--jobs", "2"]);
