@@ -166,7 +166,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     match result {
         Ok(_) => {
             fs::rename(&partial, &signal_path)?;
-            write_atomic(&run_json, &serde_json::to_vec_pretty(&record)?)?;
+            crate::atomic::write_atomic(&run_json, &serde_json::to_vec_pretty(&record)?)?;
             if !a.quiet {
                 eprintln!(
                     "{}: {} steps ({:.3} s simulated) in {:.2} s, {:.3e} particle-steps/s",
@@ -181,7 +181,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
         }
         Err(e) => {
             // The partial signal stays under its .partial name; run.json says the run failed.
-            write_atomic(&run_json, &serde_json::to_vec_pretty(&record)?)?;
+            crate::atomic::write_atomic(&run_json, &serde_json::to_vec_pretty(&record)?)?;
             Err(anyhow!(e).context(format!("run stopped; partial signal left in {}", partial.display())).into())
         }
     }
@@ -200,18 +200,10 @@ fn packing_for(plan: &Plan, cache: Option<&Path>) -> Result<(Packing, bool), Fai
         }
         let p = prepare(plan)?;
         fs::create_dir_all(dir)?;
-        write_atomic(&path, &serde_json::to_vec(&p)?)?;
+        crate::atomic::write_atomic(&path, &serde_json::to_vec(&p)?)?;
         return Ok((p, false));
     }
     Ok((prepare(plan)?, false))
-}
-
-/// Write then rename, so a reader never sees half a file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
-    fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-    fs::rename(&tmp, path).with_context(|| format!("cannot rename to {}", path.display()))?;
-    Ok(())
 }
 
 /// Progress bar on stderr: simulated time, steps/s, ETA.

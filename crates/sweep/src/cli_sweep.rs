@@ -146,7 +146,7 @@ fn write_plan(layout: &Layout, plan: &SweepPlan, shard: Option<(usize, usize)>) 
         "shard": shard.map(|(k, n)| format!("{k}/{n}")),
         "all_cells": plan.cells.iter().map(|c| &c.hash).collect::<Vec<_>>(),
     });
-    crate::cli_run::write_atomic(&layout.dir.join("plan.json"), serde_json::to_string_pretty(&v)?.as_bytes())
+    crate::atomic::write_atomic(&layout.dir.join("plan.json"), serde_json::to_string_pretty(&v)?.as_bytes())
 }
 
 /// K_d of the springs-in-series overlay (PHYSICS.md §6): K_b1/(m n), n = 13 with blades.
@@ -250,7 +250,7 @@ pub fn merge(a: MergeArgs) -> Result<(), Failure> {
     let d = runner::diagram_from(head, &order, &records);
     runner::write_diagram(&a.out, &d)?;
     let v = serde_json::json!({ "sweep": d.sweep, "title": d.title, "fidelity": d.fidelity, "signal": d.signal, "shard": null, "all_cells": order });
-    crate::cli_run::write_atomic(&layout.dir.join("plan.json"), serde_json::to_string_pretty(&v)?.as_bytes())?;
+    crate::atomic::write_atomic(&layout.dir.join("plan.json"), serde_json::to_string_pretty(&v)?.as_bytes())?;
     if a.plot {
         crate::plot::plot_diagram(&d, &a.out.join(&name), kd)?;
     }

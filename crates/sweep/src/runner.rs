@@ -121,7 +121,7 @@ pub fn claim_name(layout: &Layout, name: &str, title: &str) -> anyhow::Result<()
             );
         }
     } else {
-        crate::cli_run::write_atomic(&marker, serde_json::to_string_pretty(&me)?.as_bytes())?;
+        crate::atomic::write_atomic(&marker, serde_json::to_string_pretty(&me)?.as_bytes())?;
     }
     Ok(())
 }
@@ -172,7 +172,7 @@ impl Packings {
             let p = prepare(plan).map_err(|e| e.to_string())?;
             let _ = fs::create_dir_all(layout.packings());
             if let Ok(bytes) = serde_json::to_vec(&p) {
-                let _ = crate::cli_run::write_atomic(&path, &bytes);
+                let _ = crate::atomic::write_atomic(&path, &bytes);
             }
             Ok(p)
         })
@@ -296,7 +296,7 @@ pub fn run_cells(plan: &SweepPlan, cells: &[&Cell], layout: &Layout, jobs: usize
                 bar.set_message(format!("{n} running"));
                 let rec = run_cell(cell, &plan.file.name, layout, &packings)
                     .with_context(|| format!("cell K_c = {}, rate = {} d/s, seed {}", cell.kc, cell.rate, cell.seed))?;
-                crate::cli_run::write_atomic(&layout.cell_json(&cell.hash), serde_json::to_string_pretty(&rec)?.as_bytes())?;
+                crate::atomic::write_atomic(&layout.cell_json(&cell.hash), serde_json::to_string_pretty(&rec)?.as_bytes())?;
                 let n = running.fetch_sub(1, Ordering::SeqCst) - 1;
                 bar.set_message(format!("{n} running"));
                 bar.inc(1);
@@ -406,7 +406,7 @@ pub fn diagram_from(head: DiagramHead, order: &[String], records: &[CellRecord])
 }
 
 pub fn write_diagram(dir: &Path, d: &Diagram) -> anyhow::Result<()> {
-    crate::cli_run::write_atomic(&dir.join("diagram.json"), serde_json::to_string_pretty(d)?.as_bytes())
+    crate::atomic::write_atomic(&dir.join("diagram.json"), serde_json::to_string_pretty(d)?.as_bytes())
 }
 
 pub fn read_diagram(dir: &Path) -> anyhow::Result<Diagram> {
