@@ -137,6 +137,23 @@ impl Engine {
         Ok(())
     }
 
+    /// Recompute every force at the current positions (neighbour list as it is), as the step does
+    /// between its kicks. For benchmarks of the contact kernel and for diagnostics.
+    pub fn evaluate_forces<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        R: Rotation,
+        G: Gravity,
+        D: Drive,
+    {
+        if self.neighbors.needs_rebuild(&self.world) {
+            self.refresh_neighbors()?;
+        }
+        self.forces(m)
+    }
+
     fn refresh_neighbors(&mut self) -> Result<(), RunError> {
         self.neighbors.rebuild(&self.world).map_err(|disk| RunError::NonFinite {
             step: self.step,
