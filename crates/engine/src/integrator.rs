@@ -129,16 +129,13 @@ impl Engine {
         let dt = self.dt;
         self.half_kick(m, 0.5 * dt);
         self.drift(m, dt);
-        if self.neighbors.needs_rebuild(&self.world) {
-            self.refresh_neighbors()?;
-        }
-        self.forces(m)?;
+        self.evaluate_forces(m)?;
         self.half_kick(m, 0.5 * dt);
         Ok(())
     }
 
-    /// Recompute every force at the current positions (neighbour list as it is), as the step does
-    /// between its kicks. For benchmarks of the contact kernel and for diagnostics.
+    /// Neighbour update (when a disk moved more than skin/2) and every force at the current
+    /// positions: the middle of the step, also used alone by the contact-kernel benchmark.
     pub fn evaluate_forces<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
     where
         L: ContactLaw,
