@@ -1,10 +1,14 @@
 //! Velocity Verlet (the scheme of LAMMPS `nve/sphere`): symplectic and time-reversible for the
 //! conservative part, so the energy of an undamped system does not drift (tested).
 //!
-//! `Engine::step` reads as the loop it is: half-kick → drift → neighbour update → forces
-//! (contacts, body forces, cover and drive) → half-kick → guard.
+//! `Engine::verlet_step` reads as the loop it is: half-kick → drift → neighbour update → forces
+//! (contacts, body forces, cover and drive) → half-kick → guard. The public entry points
+//! (`run`, `step_once`, `evaluate_forces`) compile it for the CPU's widest vector unit
+//! ([`Isa`]); the per-disk loops run over zipped slices so they vectorise, and the pair kernel
+//! is in [`crate::contact`].
 
 use crate::error::RunError;
+use crate::isa::Isa;
 use crate::law::{Cohesion, ContactLaw, Drive, Friction, Gravity, Model, Rotation};
 use crate::neighbor::NeighborList;
 use crate::sink::{Flow, Sample, Sink};
@@ -26,11 +30,18 @@ pub struct Engine {
     /// Largest overlap seen since the last reset (fraction of the pair's mean diameter).
     pub max_overlap: f64,
     forces_current: bool,
+    /// The instruction set the step is compiled for (speed only: every choice gives the same bytes).
+    isa: Isa,
+    /// The pair kernel's scratch.
+    block: Box<crate::contact::Block>,
+    /// 1/I of each disk, from the world's masses and radii at construction.
+    inv_inertia: Vec<f64>,
 }
 
 impl Engine {
     pub fn new(world: World, dt: f64, skin: f64, bond_range: f64) -> Engine {
         Engine {
+            inv_inertia: world.inverse_inertia(),
             world,
             neighbors: NeighborList::new(skin, bond_range),
             dt,
@@ -39,7 +50,22 @@ impl Engine {
             overlap_limit: 0.25,
             max_overlap: 0.0,
             forces_current: false,
+            isa: Isa::detect(),
+            block: Default::default(),
         }
+    }
+
+    /// The instruction set the step runs with.
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// Choose the instruction set; refused (returns false, nothing changes) if this CPU lacks it.
+    pub fn set_isa(&mut self, isa: Isa) -> bool {
+        if isa.supported() {
+            self.isa = isa;
+        }
+        self.isa == isa
     }
 
     /// Time since the clock's origin (s).
@@ -80,6 +106,27 @@ impl Engine {
         D: Drive,
         S: Sink + ?Sized,
     {
+        let isa = self.isa;
+        isa.run(#[inline(always)] || self.run_loop(m, steps, sample_every, sink))
+    }
+
+    #[inline(always)]
+    fn run_loop<L, F, C, R, G, D, S>(
+        &mut self,
+        m: &Model<L, F, C, R, G, D>,
+        steps: u64,
+        sample_every: u64,
+        sink: &mut S,
+    ) -> Result<u64, RunError>
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        R: Rotation,
+        G: Gravity,
+        D: Drive,
+        S: Sink + ?Sized,
+    {
         let io = |e: std::io::Error| RunError::Sink { reason: e.to_string() };
         let every = sample_every.max(1);
         if !self.forces_current {
@@ -88,7 +135,7 @@ impl Engine {
         }
         let (mut sum_fx, mut sum_fy, mut n_acc) = (0.0, 0.0, 0u64);
         for k in 1..=steps {
-            self.step_once(m)?;
+            self.verlet_step(m)?;
             if let Some(c) = &self.world.cover {
                 sum_fx += c.fx_grains;
                 sum_fy += c.fy_grains;
@@ -116,8 +163,21 @@ impl Engine {
     }
 
     /// One velocity-Verlet step.
-    #[inline]
     pub fn step_once<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        R: Rotation,
+        G: Gravity,
+        D: Drive,
+    {
+        let isa = self.isa;
+        isa.run(#[inline(always)] || self.verlet_step(m))
+    }
+
+    #[inline(always)]
+    fn verlet_step<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
     where
         L: ContactLaw,
         F: Friction,
@@ -129,7 +189,7 @@ impl Engine {
         let dt = self.dt;
         self.half_kick(m, 0.5 * dt);
         self.drift(m, dt);
-        self.evaluate_forces(m)?;
+        self.update_and_forces(m)?;
         self.half_kick(m, 0.5 * dt);
         Ok(())
     }
@@ -137,6 +197,20 @@ impl Engine {
     /// Neighbour update (when a disk moved more than skin/2) and every force at the current
     /// positions: the middle of the step, also used alone by the contact-kernel benchmark.
     pub fn evaluate_forces<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        R: Rotation,
+        G: Gravity,
+        D: Drive,
+    {
+        let isa = self.isa;
+        isa.run(#[inline(always)] || self.update_and_forces(m))
+    }
+
+    #[inline(always)]
+    fn update_and_forces<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
     where
         L: ContactLaw,
         F: Friction,
@@ -162,7 +236,7 @@ impl Engine {
     }
 
     /// v += a h (and ω += τ/I h) for the mobile disks; the cover's free directions likewise.
-    #[inline]
+    #[inline(always)]
     fn half_kick<L, F, C, R, G, D: Drive>(&mut self, m: &Model<L, F, C, R, G, D>, h: f64)
     where
         R: Rotation,
@@ -170,16 +244,17 @@ impl Engine {
     {
         let w = &mut self.world;
         let n = w.n_mobile;
-        for i in 0..n {
-            let a = w.inv_mass[i] * h;
-            w.vx[i] += w.fx[i] * a;
-            w.vy[i] += w.fy[i] * a;
+        // Zipped slices of one length: no bounds checks, so these loops vectorise.
+        for (((vx, vy), (fx, fy)), inv_m) in
+            w.vx[..n].iter_mut().zip(&mut w.vy[..n]).zip(w.fx[..n].iter().zip(&w.fy[..n])).zip(&w.inv_mass[..n])
+        {
+            let a = inv_m * h;
+            *vx += fx * a;
+            *vy += fy * a;
         }
         if R::ON {
-            for i in 0..n {
-                // I = m r²/2 (paper eq. 5; a disk).
-                let inv_i = 2.0 * w.inv_mass[i] / (w.radius[i] * w.radius[i]);
-                w.omega[i] += w.torque[i] * inv_i * h;
+            for ((om, tq), inv_i) in w.omega[..n].iter_mut().zip(&w.torque[..n]).zip(&self.inv_inertia[..n]) {
+                *om += tq * inv_i * h;
             }
         }
         if let Some(c) = &mut w.cover {
@@ -192,19 +267,18 @@ impl Engine {
     }
 
     /// x += v dt; the clock advances; a constant-velocity cover is placed exactly at x₀ + X(t).
-    #[inline]
+    #[inline(always)]
     fn drift<L, F, C, R, G, D: Drive>(&mut self, m: &Model<L, F, C, R, G, D>, dt: f64) {
         let w = &mut self.world;
         let len = w.length;
-        for i in 0..w.n_mobile {
-            let mut x = w.x[i] + w.vx[i] * dt;
-            if x >= len {
-                x -= len;
-            } else if x < 0.0 {
-                x += len;
-            }
-            w.x[i] = x;
-            w.y[i] += w.vy[i] * dt;
+        let n = w.n_mobile;
+        for ((x, y), (vx, vy)) in w.x[..n].iter_mut().zip(&mut w.y[..n]).zip(w.vx[..n].iter().zip(&w.vy[..n])) {
+            // Back into [0, L) by selects (no branch, so the loop vectorises).
+            let xn = *x + vx * dt;
+            let minus = if xn >= len { len } else { 0.0 };
+            let plus = if xn < 0.0 { len } else { 0.0 };
+            *x = xn - minus + plus;
+            *y += vy * dt;
         }
         self.step += 1;
         let t = self.step as f64 * dt;
@@ -222,6 +296,7 @@ impl Engine {
     }
 
     /// All forces at the current positions: contacts, gravity, extra damping, cover and drive.
+    #[inline(always)]
     fn forces<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
     where
         L: ContactLaw,
@@ -231,7 +306,7 @@ impl Engine {
         G: Gravity,
         D: Drive,
     {
-        let worst = self.contacts(m);
+        let worst = crate::contact::contacts(&mut self.world, &mut self.neighbors, &mut self.block, m, self.dt);
         self.max_overlap = self.max_overlap.max(worst);
         if worst > self.overlap_limit {
             return Err(self.overlap_error());
@@ -268,153 +343,6 @@ impl Engine {
         }
         self.forces_current = true;
         Ok(())
-    }
-
-    /// The pair loop (paper eqs. 1–6, PHYSICS.md §2.1–2.5). Returns the largest overlap / d̄.
-    #[inline]
-    fn contacts<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> f64
-    where
-        L: ContactLaw,
-        F: Friction,
-        C: Cohesion,
-        R: Rotation,
-    {
-        let dt = self.dt;
-        let w = &mut self.world;
-        let nl = &mut self.neighbors;
-        w.fx.iter_mut().for_each(|f| *f = 0.0);
-        w.fy.iter_mut().for_each(|f| *f = 0.0);
-        if R::ON {
-            w.torque.iter_mut().for_each(|t| *t = 0.0);
-        }
-        let len = w.length;
-        let (x, y, vx, vy, om, rad) = (&w.x, &w.y, &w.vx, &w.vy, &w.omega, &w.radius);
-        let (fxs, fys, tqs) = (&mut w.fx, &mut w.fy, &mut w.torque);
-        let mu = m.friction.mu();
-        let mut worst = 0.0f64;
-        // Pairs come sorted by i: sum disk i's force and torque in registers and store once per i
-        // (no read-modify-write chain through memory from one pair to the next).
-        let (mut cur, mut ax, mut ay, mut at) = (usize::MAX, 0.0, 0.0, 0.0);
-        for k in 0..nl.pi.len() {
-            let i = nl.pi[k] as usize;
-            let j = nl.pj[k] as usize;
-            if i != cur {
-                if cur != usize::MAX {
-                    fxs[cur] += ax;
-                    fys[cur] += ay;
-                    if R::ON {
-                        tqs[cur] += at;
-                    }
-                }
-                (cur, ax, ay, at) = (i, 0.0, 0.0, 0.0);
-            }
-            let dx = crate::world::wrap(x[i] - x[j], len);
-            let dy = y[i] - y[j];
-            let rsq = dx * dx + dy * dy;
-            let rsum = nl.rsum[k];
-            let touching = rsq < rsum * rsum;
-            if !touching {
-                // Contact lost: the tangential spring is reset (paper, below eq. 4).
-                if F::ON {
-                    nl.shear_x[k] = 0.0;
-                    nl.shear_y[k] = 0.0;
-                }
-                if C::ON && nl.bonded[k] {
-                    let range = m.cohesion.range(rad[i], rad[j]);
-                    let r = rsq.sqrt();
-                    if r >= rsum + range {
-                        nl.bonded[k] = false;
-                    } else {
-                        let f = m.cohesion.force(r, rsum, range) / r;
-                        ax -= f * dx;
-                        ay -= f * dy;
-                        fxs[j] += f * dx;
-                        fys[j] += f * dy;
-                    }
-                }
-                continue;
-            }
-            let r = rsq.sqrt();
-            let rinv = 1.0 / r;
-            let (nx, ny) = (dx * rinv, dy * rinv); // unit normal, from j to i
-            worst = worst.max((rsum - r) / rsum);
-            let vrx = vx[i] - vx[j];
-            let vry = vy[i] - vy[j];
-            let vn = vrx * nx + vry * ny;
-            let meff = nl.meff[k];
-            let (f_spring, c_n) = m.law.normal(r, rsum, meff);
-            // Normal force along n (repulsive > 0): spring minus dashpot (eq. 1).
-            let mut fn_ = f_spring - c_n * vn;
-            let mut fx = fn_ * nx;
-            let mut fy = fn_ * ny;
-            if C::ON && i < w.n_mobile && j < w.n_mobile {
-                // Grain–grain bond forms at touch (PHYSICS.md §2.5).
-                nl.bonded[k] = true;
-                let range = m.cohesion.range(rad[i], rad[j]);
-                let fc = m.cohesion.force(r, rsum, range);
-                fx -= fc * nx;
-                fy -= fc * ny;
-                fn_ -= fc;
-            }
-            if F::ON {
-                // Relative tangential velocity at the contact, with rotation (eqs. 3–5).
-                let mut vtx = vrx - vn * nx;
-                let mut vty = vry - vn * ny;
-                if R::ON {
-                    let wr = rad[i] * om[i] + rad[j] * om[j];
-                    vtx += ny * wr;
-                    vty -= nx * wr;
-                }
-                // Cundall–Strack spring: integrate the elongation, keep it in the tangent plane.
-                let mut sx = nl.shear_x[k] + vtx * dt;
-                let mut sy = nl.shear_y[k] + vty * dt;
-                let shr_mag2 = sx * sx + sy * sy;
-                let rsht = sx * nx + sy * ny;
-                sx -= rsht * nx;
-                sy -= rsht * ny;
-                let (kt, c_t) = m.law.tangential(r, rsum, meff);
-                let mut fsx = -(kt * sx + c_t * vtx);
-                let mut fsy = -(kt * sy + c_t * vty);
-                let fs2 = fsx * fsx + fsy * fsy;
-                let cap = mu * fn_.abs();
-                // Compare squares: the square root is needed only for a sliding contact.
-                if fs2 > cap * cap {
-                    // Coulomb: |f_t| ≤ μ|f_n|; the spring slips to the length that gives the cap.
-                    if shr_mag2 != 0.0 {
-                        let ratio = cap / fs2.sqrt();
-                        let ct = c_t / kt;
-                        sx = ratio * (sx + ct * vtx) - ct * vtx;
-                        sy = ratio * (sy + ct * vty) - ct * vty;
-                        fsx *= ratio;
-                        fsy *= ratio;
-                    } else {
-                        fsx = 0.0;
-                        fsy = 0.0;
-                    }
-                }
-                nl.shear_x[k] = sx;
-                nl.shear_y[k] = sy;
-                fx += fsx;
-                fy += fsy;
-                if R::ON {
-                    let tor = nx * fsy - ny * fsx;
-                    at -= rad[i] * tor;
-                    tqs[j] -= rad[j] * tor;
-                }
-            }
-            ax += fx;
-            ay += fy;
-            fxs[j] -= fx;
-            fys[j] -= fy;
-        }
-        if cur != usize::MAX {
-            fxs[cur] += ax;
-            fys[cur] += ay;
-            if R::ON {
-                tqs[cur] += at;
-            }
-        }
-        worst
     }
 
     fn overlap_error(&self) -> RunError {

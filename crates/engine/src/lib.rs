@@ -46,8 +46,10 @@
 //! assert!(signal.rows.iter().all(|s| s.f_res_dyn.is_finite()));
 //! ```
 
+pub mod contact;
 pub mod error;
 pub mod integrator;
+pub mod isa;
 pub mod law;
 pub mod neighbor;
 pub mod packing;
@@ -58,6 +60,7 @@ pub mod world;
 
 pub use error::{EngineError, Refusal, RunError, SceneError};
 pub use integrator::Engine;
+pub use isa::Isa;
 pub use packing::{engine_from_packing, packing_key, prepare, Packing};
 
 pub use plan::{preflight, Plan, Preflight};

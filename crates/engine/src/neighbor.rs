@@ -53,21 +53,23 @@ impl NeighborList {
 
     /// True when some disk has moved more than skin/2 since the last build, or a position is
     /// not finite (NaN compares false, so it triggers a rebuild, where it is reported).
-    #[inline]
+    #[inline(always)]
     pub fn needs_rebuild(&self, w: &World) -> bool {
         if self.x_built.len() != w.len() {
             return true;
         }
         let lim = 0.25 * self.skin * self.skin;
-        for i in 0..w.len() {
-            let dx = w.wrap_dx(w.x[i] - self.x_built[i]);
-            let dy = w.y[i] - self.y_built[i];
-            #[allow(clippy::neg_cmp_op_on_partial_ord)] // NaN must compare as "moved too far"
-            if !(dx * dx + dy * dy <= lim) {
-                return true;
-            }
+        let n = w.len();
+        let (x0, y0) = (&self.x_built[..n], &self.y_built[..n]);
+        // Branch-free any(), so the check over all disks vectorises.
+        let mut moved = false;
+        for ((x, y), (xb, yb)) in w.x[..n].iter().zip(&w.y[..n]).zip(x0.iter().zip(y0)) {
+            let dx = w.wrap_dx(x - xb);
+            let dy = y - yb;
+            // NaN must compare as "moved too far".
+            moved |= !(dx * dx + dy * dy <= lim);
         }
-        false
+        moved
     }
 
     /// Rebuild from a cell list, keeping the history of pairs that persist.

@@ -163,6 +163,11 @@ impl World {
         self.n_mobile..self.n_mobile + self.n_cover
     }
 
+    /// 1/I per disk with I = m r²/2 (paper eq. 5; a disk), g⁻¹ cm⁻²; 0 for bottom disks.
+    pub fn inverse_inertia(&self) -> Vec<f64> {
+        (0..self.len()).map(|i| 2.0 * self.inv_mass[i] / (self.radius[i] * self.radius[i])).collect()
+    }
+
     /// Put the cover disks where the cover body is, with its velocity.
     #[inline]
     pub fn place_cover_disks(&mut self) {
@@ -254,11 +259,8 @@ impl World {
 #[inline(always)]
 pub fn wrap(dx: f64, length: f64) -> f64 {
     let half = 0.5 * length;
-    if dx > half {
-        dx - length
-    } else if dx < -half {
-        dx + length
-    } else {
-        dx
-    }
+    // Selects, not branches, so the pair kernel's gather can vectorise.
+    let minus = if dx > half { length } else { 0.0 };
+    let plus = if dx < -half { length } else { 0.0 };
+    dx - minus + plus
 }

@@ -475,3 +475,35 @@ fn which_lmp() -> Result<String, ()> {
         .find(|p| std::path::Path::new(p).exists())
         .ok_or(())
 }
+
+#[test]
+fn every_instruction_set_gives_the_same_bytes() {
+    // The step is compiled once per vector width (isa.rs); the arithmetic is the same IEEE
+    // operations in the same order, so every build must give bit-identical states, with every
+    // effect on (friction with sliding, rotation, cohesion forming and breaking, gravity).
+    use slipmap_engine::Isa;
+    let law = anchor_hooke();
+    let coh = PaperCohesion { k: 300.0, range_fraction: 0.1 };
+    let (disks, len) = gas(200, 5, 0.4);
+    let m = model(law, Coulomb { mu: 0.5 }, coh, Spin, Weight { g: 20.0 }, still());
+    let run = |isa: Isa| -> Option<World> {
+        let mut e = Engine::new(World::new(len, &disks, 1.0), 4.8537e-3 / 50.0, 0.2 * D, 0.1 * D);
+        if !e.set_isa(isa) {
+            return None;
+        }
+        e.run(&m, 4000, u64::MAX, &mut NullSink).unwrap();
+        Some(e.world)
+    };
+    let base = run(Isa::Baseline).unwrap();
+    let bits = |w: &World| -> Vec<u64> {
+        [&w.x, &w.y, &w.vx, &w.vy, &w.omega, &w.fx, &w.fy, &w.torque].iter().flat_map(|v| v.iter().map(|f| f.to_bits())).collect()
+    };
+    let mut compared = 0;
+    for isa in [Isa::Avx2, Isa::Avx512] {
+        if let Some(w) = run(isa) {
+            assert!(bits(&w) == bits(&base), "{isa:?} differs from the baseline build");
+            compared += 1;
+        }
+    }
+    eprintln!("compared {compared} vector builds with the baseline");
+}

@@ -1,0 +1,327 @@
+//! The pair kernel: every contact force of one step (paper eqs. 1–6, PHYSICS.md §2.1–2.5).
+//!
+//! The neighbour list is walked in blocks of [`BLOCK`] pairs, in three passes per block:
+//!
+//! 1. **gather** (scalar): the pair's relative position and velocity from the disk arrays;
+//! 2. **laws** (branch-free, so the compiler vectorises it): normal spring and dashpot, bond,
+//!    Cundall–Strack spring with the Coulomb cap. A listed pair that is not touching goes through
+//!    the same arithmetic with weight 0 — its force is 0 and its spring resets — and a sliding
+//!    contact is chosen by a select, not a branch;
+//! 3. **scatter** (scalar, in pair order): forces and torques onto the disks.
+//!
+//! Pass 2 does, lane by lane, exactly the arithmetic a scalar loop would, in the same order
+//! (Rust never contracts a·b + c into a fused multiply-add), so the result does not depend on
+//! the vector width: the AVX2 and AVX-512 builds of the step picked at run time
+//! ([`crate::isa::Isa`]) give the same bytes as the baseline one (tested).
+
+use crate::law::{Cohesion, ContactLaw, Friction, Model, Rotation};
+use crate::neighbor::NeighborList;
+use crate::world::{wrap, World};
+
+/// Pairs per block: the block's scratch (~10 KB) stays in L1.
+pub const BLOCK: usize = 64;
+
+/// Per-block scratch, one lane per pair; kept by the engine so a step allocates and clears nothing.
+#[derive(Clone)]
+pub struct Block {
+    dx: [f64; BLOCK],
+    dy: [f64; BLOCK],
+    dvx: [f64; BLOCK],
+    dvy: [f64; BLOCK],
+    /// r_i ω_i + r_j ω_j (cm/s), the rolling part of the contact velocity (eq. 5).
+    wr: [f64; BLOCK],
+    /// Bond range s_c (cm) and "both are grains" (1/0), cohesion only.
+    range: [f64; BLOCK],
+    grains: [f64; BLOCK],
+    bond: [f64; BLOCK],
+    fx: [f64; BLOCK],
+    fy: [f64; BLOCK],
+    /// Tangential force's moment arm factor n × f_t (dyn); the disks' torques are −r · tor.
+    tor: [f64; BLOCK],
+    /// Per lane, over all blocks of the step: the (δ, d̄) of the largest overlap ratio δ/d̄ seen,
+    /// kept as a pair so the step divides once, not once per contact.
+    best_delta: [f64; BLOCK],
+    best_rsum: [f64; BLOCK],
+}
+
+impl std::fmt::Debug for Block {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Block")
+    }
+}
+
+impl Default for Box<Block> {
+    fn default() -> Box<Block> {
+        Box::new(Block::new())
+    }
+}
+
+impl Block {
+    fn new() -> Block {
+        let z = [0.0; BLOCK];
+        Block {
+            dx: z,
+            dy: z,
+            dvx: z,
+            dvy: z,
+            wr: z,
+            range: z,
+            grains: z,
+            bond: z,
+            fx: z,
+            fy: z,
+            tor: z,
+            best_delta: z,
+            best_rsum: [1.0; BLOCK],
+        }
+    }
+}
+
+/// All contact forces at the current positions into `w.fx`, `w.fy`, `w.torque` (zeroed first).
+/// Updates the springs and bonds in `nl`. Returns the largest overlap / d̄ of a touching pair.
+/// Inlined into the step, so it is compiled for the vector width the step was ([`crate::Isa`]).
+#[inline(always)]
+pub fn contacts<L, F, C, R, G, D>(
+    w: &mut World,
+    nl: &mut NeighborList,
+    b: &mut Block,
+    m: &Model<L, F, C, R, G, D>,
+    dt: f64,
+) -> f64
+where
+    L: ContactLaw,
+    F: Friction,
+    C: Cohesion,
+    R: Rotation,
+{
+    w.fx.iter_mut().for_each(|f| *f = 0.0);
+    w.fy.iter_mut().for_each(|f| *f = 0.0);
+    if R::ON {
+        w.torque.iter_mut().for_each(|t| *t = 0.0);
+    }
+    let np = nl.pj.len();
+    assert!(checked_indices(nl, w.len()), "neighbour list is stale: rebuild it after changing the world");
+    b.best_delta = [0.0; BLOCK];
+    b.best_rsum = [1.0; BLOCK];
+    // Disk i's force and torque are summed in registers over its consecutive pairs (the list is
+    // sorted by i) and stored once: no read-modify-write chain through memory.
+    let mut acc = Accumulator { cur: usize::MAX, ax: 0.0, ay: 0.0, at: 0.0 };
+    let mut k0 = 0;
+    while k0 < np {
+        let n = BLOCK.min(np - k0);
+        gather::<C, R>(w, nl, &m.cohesion, k0, n, b);
+        laws(m, nl, k0, n, dt, b);
+        scatter::<C, R>(w, nl, k0, n, b, &mut acc);
+        k0 += n;
+    }
+    acc.flush::<R>(&mut w.fx, &mut w.fy, &mut w.torque);
+    let (d, r) = (0..BLOCK).fold((0.0, 1.0), |(d, r), l| {
+        if b.best_delta[l] * r > d * b.best_rsum[l] {
+            (b.best_delta[l], b.best_rsum[l])
+        } else {
+            (d, r)
+        }
+    });
+    d / r
+}
+
+struct Accumulator {
+    cur: usize,
+    ax: f64,
+    ay: f64,
+    at: f64,
+}
+
+impl Accumulator {
+    #[inline(always)]
+    fn flush<R: Rotation>(&mut self, fx: &mut [f64], fy: &mut [f64], torque: &mut [f64]) {
+        if self.cur != usize::MAX {
+            fx[self.cur] += self.ax;
+            fy[self.cur] += self.ay;
+            if R::ON {
+                torque[self.cur] += self.at;
+            }
+        }
+    }
+}
+
+/// Disk arrays read by index from the pair list without a bounds check per access.
+///
+/// Every index in the list is checked once per step against the world's size
+/// (`checked_indices`), which is what makes the unchecked reads and writes below sound.
+#[inline(always)]
+fn at(v: &[f64], i: usize) -> f64 {
+    debug_assert!(i < v.len());
+    // SAFETY: i < v.len(): every pair index was checked against the world's size (all disk
+    // arrays have that length) at the top of `contacts`.
+    unsafe { *v.get_unchecked(i) }
+}
+
+#[inline(always)]
+fn at_mut(v: &mut [f64], i: usize) -> &mut f64 {
+    debug_assert!(i < v.len());
+    // SAFETY: as for `at`.
+    unsafe { v.get_unchecked_mut(i) }
+}
+
+/// Every pair index is below `n` (the disk arrays' length): a vectorised max, not a branch per pair.
+fn checked_indices(nl: &NeighborList, n: usize) -> bool {
+    let max = |v: &[u32]| v.iter().fold(0u32, |a, &b| a.max(b));
+    nl.pj.len() == nl.pi.len() && (nl.pj.is_empty() || (max(&nl.pi) as usize) < n && (max(&nl.pj) as usize) < n)
+}
+
+/// Pass 1: relative position (minimum image in x) and velocity of each pair, j to i.
+#[inline(always)]
+fn gather<C: Cohesion, R: Rotation>(w: &World, nl: &NeighborList, cohesion: &C, k0: usize, n: usize, b: &mut Block) {
+    let (pi, pj) = (&nl.pi[k0..k0 + n], &nl.pj[k0..k0 + n]);
+    let len = w.length;
+    let (x, y, vx, vy, om, rad) = (&w.x[..], &w.y[..], &w.vx[..], &w.vy[..], &w.omega[..], &w.radius[..]);
+    for l in 0..n {
+        let (i, j) = (pi[l] as usize, pj[l] as usize);
+        b.dx[l] = wrap(at(x, i) - at(x, j), len);
+        b.dy[l] = at(y, i) - at(y, j);
+        b.dvx[l] = at(vx, i) - at(vx, j);
+        b.dvy[l] = at(vy, i) - at(vy, j);
+        if R::ON {
+            b.wr[l] = at(rad, i) * at(om, i) + at(rad, j) * at(om, j);
+        }
+        if C::ON {
+            b.range[l] = cohesion.range(at(rad, i), at(rad, j));
+            b.bond[l] = if nl.bonded[k0 + l] { 1.0 } else { 0.0 };
+            b.grains[l] = if j < w.n_mobile { 1.0 } else { 0.0 };
+        }
+    }
+}
+
+/// Pass 2: the force laws, branch-free (selects only), one lane per pair.
+#[inline(always)]
+fn laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, nl: &mut NeighborList, k0: usize, n: usize, dt: f64, b: &mut Block)
+where
+    L: ContactLaw,
+    F: Friction,
+    C: Cohesion,
+    R: Rotation,
+{
+    let rsums = &nl.rsum[k0..k0 + n];
+    let meffs = &nl.meff[k0..k0 + n];
+    let shx = &mut nl.shear_x[k0..k0 + n];
+    let shy = &mut nl.shear_y[k0..k0 + n];
+    let mu = m.friction.mu();
+    for l in 0..n {
+        let (dx, dy) = (b.dx[l], b.dy[l]);
+        let rsum = rsums[l];
+        let rsq = dx * dx + dy * dy;
+        let touching = rsq < rsum * rsum;
+        let on = if touching { 1.0 } else { 0.0 };
+        let r = rsq.sqrt();
+        let rinv = 1.0 / r;
+        let (nx, ny) = (dx * rinv, dy * rinv); // unit normal, from j to i
+        // Largest δ/d̄ of the lane: δ/d̄ > δ_best/d̄_best without dividing (d̄ > 0).
+        let delta = rsum - r;
+        let larger = delta * b.best_rsum[l] > b.best_delta[l] * rsum;
+        b.best_delta[l] = if larger { delta } else { b.best_delta[l] };
+        b.best_rsum[l] = if larger { rsum } else { b.best_rsum[l] };
+        let (vrx, vry) = (b.dvx[l], b.dvy[l]);
+        let vn = vrx * nx + vry * ny;
+        let meff = meffs[l];
+        let (f_spring, c_n) = m.law.normal(r, rsum, meff);
+        // Normal force along n (repulsive > 0): spring minus dashpot (eq. 1).
+        let mut fn_ = f_spring - c_n * vn;
+        let mut fx = fn_ * nx * on;
+        let mut fy = fn_ * ny * on;
+        if C::ON {
+            // A grain–grain bond forms at touch and pulls until it breaks (PHYSICS.md §2.5);
+            // its pull presses a touching contact, so it counts in the Coulomb cap.
+            let range = b.range[l];
+            let alive = touching || (b.bond[l] != 0.0 && r < rsum + range);
+            let bond = if alive { b.grains[l] } else { 0.0 };
+            let fc = bond * m.cohesion.force(r, rsum, range);
+            let f_over_r = fc / r;
+            fx = if touching { fx - fc * nx } else { -(f_over_r * dx) };
+            fy = if touching { fy - fc * ny } else { -(f_over_r * dy) };
+            fn_ -= fc;
+            b.bond[l] = bond;
+        }
+        let mut tor = 0.0;
+        if F::ON {
+            // Relative tangential velocity at the contact, with rotation (eqs. 3–5).
+            let mut vtx = vrx - vn * nx;
+            let mut vty = vry - vn * ny;
+            if R::ON {
+                let wr = b.wr[l];
+                vtx += ny * wr;
+                vty -= nx * wr;
+            }
+            // Cundall–Strack spring: integrate the elongation, keep it in the tangent plane.
+            let mut sx = shx[l] + vtx * dt;
+            let mut sy = shy[l] + vty * dt;
+            let shr_mag2 = sx * sx + sy * sy;
+            let rsht = sx * nx + sy * ny;
+            sx -= rsht * nx;
+            sy -= rsht * ny;
+            let (kt, c_t) = m.law.tangential(r, rsum, meff);
+            let fsx = -(kt * sx + c_t * vtx);
+            let fsy = -(kt * sy + c_t * vty);
+            let fs2 = fsx * fsx + fsy * fsy;
+            let cap = mu * fn_.abs();
+            // Coulomb: |f_t| ≤ μ|f_n|; a sliding spring slips to the length that gives the cap
+            // (an unstretched one just carries no force). Both outcomes are computed, one kept.
+            let slide = fs2 > cap * cap;
+            let ratio = cap / fs2.sqrt();
+            let ct = c_t / kt;
+            let sx_slip = ratio * (sx + ct * vtx) - ct * vtx;
+            let sy_slip = ratio * (sy + ct * vty) - ct * vty;
+            let (fsx, fsy, sx, sy) = match (slide, shr_mag2 != 0.0) {
+                (false, _) => (fsx, fsy, sx, sy),
+                (true, true) => (fsx * ratio, fsy * ratio, sx_slip, sy_slip),
+                (true, false) => (0.0, 0.0, sx, sy),
+            };
+            // Contact lost: the tangential spring is reset (paper, below eq. 4).
+            shx[l] = sx * on;
+            shy[l] = sy * on;
+            fx += fsx * on;
+            fy += fsy * on;
+            tor = (nx * fsy - ny * fsx) * on;
+        }
+        b.fx[l] = fx;
+        b.fy[l] = fy;
+        b.tor[l] = tor;
+    }
+}
+
+/// Pass 3: forces onto the disks in pair order.
+#[inline(always)]
+fn scatter<C: Cohesion, R: Rotation>(
+    w: &mut World,
+    nl: &mut NeighborList,
+    k0: usize,
+    n: usize,
+    b: &Block,
+    acc: &mut Accumulator,
+) {
+    let (pi, pj) = (&nl.pi[k0..k0 + n], &nl.pj[k0..k0 + n]);
+    let rad = &w.radius[..];
+    let (fxs, fys, tqs) = (&mut w.fx[..], &mut w.fy[..], &mut w.torque[..]);
+    for l in 0..n {
+        let (i, j) = (pi[l] as usize, pj[l] as usize);
+        if i != acc.cur {
+            acc.flush::<R>(fxs, fys, tqs);
+            (acc.cur, acc.ax, acc.ay, acc.at) = (i, 0.0, 0.0, 0.0);
+        }
+        let (fx, fy) = (b.fx[l], b.fy[l]);
+        acc.ax += fx;
+        acc.ay += fy;
+        *at_mut(fxs, j) -= fx;
+        *at_mut(fys, j) -= fy;
+        if R::ON {
+            let tor = b.tor[l];
+            acc.at -= at(rad, i) * tor;
+            *at_mut(tqs, j) -= at(rad, j) * tor;
+        }
+    }
+    if C::ON {
+        for l in 0..n {
+            nl.bonded[k0 + l] = b.bond[l] != 0.0;
+        }
+    }
+}
