@@ -33,7 +33,11 @@ pub struct NeighborList {
     // Scratch, kept to avoid allocating on rebuild.
     cell_start: Vec<u32>,
     cell_disks: Vec<u32>,
+    cell_fill: Vec<u32>,
     scratch_j: Vec<u32>,
+    old_sx: Vec<f64>,
+    old_sy: Vec<f64>,
+    old_bonded: Vec<bool>,
     new_pi: Vec<u32>,
     new_pj: Vec<u32>,
 }
@@ -129,9 +133,12 @@ impl NeighborList {
         let cw = w.length / ncx as f64;
         let ncy = (((ymax - ymin) / cutoff).floor() as usize).max(1);
         let ch = ((ymax - ymin) / ncy as f64).max(cutoff);
+        // Multiply by the inverse sizes: a disk within rounding of a cell edge may land in the
+        // next cell, which the 3×3 stencil covers (cells are at least one cutoff wide).
+        let (inv_cw, inv_ch) = (1.0 / cw, 1.0 / ch);
         let cell_of = |i: usize| -> (usize, usize) {
-            let cx = ((w.x[i] / cw) as usize).min(ncx - 1);
-            let cy = (((w.y[i] - ymin) / ch) as usize).min(ncy - 1);
+            let cx = ((w.x[i] * inv_cw) as usize).min(ncx - 1);
+            let cy = (((w.y[i] - ymin) * inv_ch) as usize).min(ncy - 1);
             (cx, cy)
         };
         // Counting sort of disks into cells.
@@ -147,32 +154,49 @@ impl NeighborList {
         }
         self.cell_disks.clear();
         self.cell_disks.resize(w.len(), 0);
-        let mut fill: Vec<u32> = self.cell_start[..ncell].to_vec();
+        let mut fill = std::mem::take(&mut self.cell_fill);
+        fill.clear();
+        fill.extend_from_slice(&self.cell_start[..ncell]);
         for i in 0..w.len() {
             let (cx, cy) = cell_of(i);
             let c = cy * ncx + cx;
             self.cell_disks[fill[c] as usize] = i as u32;
             fill[c] += 1;
         }
+        self.cell_fill = fill;
         let mut js = std::mem::take(&mut self.scratch_j);
+        let (start, disks) = (&self.cell_start, &self.cell_disks);
         for i in 0..w.n_mobile {
             let (cx, cy) = cell_of(i);
-            js.clear();
-            for dy in -1i64..=1 {
-                let yy = cy as i64 + dy;
-                if yy < 0 || yy >= ncy as i64 {
-                    continue;
-                }
-                for dx in -1i64..=1 {
-                    let xx = (cx as i64 + dx).rem_euclid(ncx as i64) as usize;
-                    let c = yy as usize * ncx + xx;
-                    for &j in &self.cell_disks[self.cell_start[c] as usize..self.cell_start[c + 1] as usize] {
-                        if j as usize > i && self.within(w, i, j as usize) {
-                            js.push(j);
-                        }
+            // The stencil's cells, as runs of `cell_disks`: a row of three neighbouring cells is one
+            // contiguous run unless it wraps around x.
+            let mut runs = [(0usize, 0usize); 9];
+            let mut nruns = 0;
+            for yy in cy.saturating_sub(1)..(cy + 2).min(ncy) {
+                let row = yy * ncx;
+                if cx >= 1 && cx + 1 < ncx {
+                    runs[nruns] = (start[row + cx - 1] as usize, start[row + cx + 2] as usize);
+                    nruns += 1;
+                } else {
+                    for xx in [(cx + ncx - 1) % ncx, cx, (cx + 1) % ncx] {
+                        runs[nruns] = (start[row + xx] as usize, start[row + xx + 1] as usize);
+                        nruns += 1;
                     }
                 }
             }
+            // Keep the candidates j > i within the cutoff by branch-free compaction: the test
+            // passes for a third of them at random, which a branch would mispredict.
+            let total: usize = runs[..nruns].iter().map(|r| r.1 - r.0).sum();
+            js.clear();
+            js.resize(total, 0);
+            let mut kept = 0;
+            for &(a, b) in &runs[..nruns] {
+                for &j in &disks[a..b] {
+                    js[kept] = j;
+                    kept += (j as usize > i && self.within(w, i, j as usize)) as usize;
+                }
+            }
+            js.truncate(kept);
             js.sort_unstable();
             for &j in &js {
                 self.new_pi.push(i as u32);
@@ -185,9 +209,16 @@ impl NeighborList {
     /// Move history from the old sorted pair list to the new one (merge join).
     fn carry_history(&mut self) {
         let n = self.new_pi.len();
-        let mut sx = vec![0.0; n];
-        let mut sy = vec![0.0; n];
-        let mut bd = vec![false; n];
+        // The old history moves to scratch; the live arrays are refilled for the new pairs.
+        std::mem::swap(&mut self.shear_x, &mut self.old_sx);
+        std::mem::swap(&mut self.shear_y, &mut self.old_sy);
+        std::mem::swap(&mut self.bonded, &mut self.old_bonded);
+        self.shear_x.clear();
+        self.shear_x.resize(n, 0.0);
+        self.shear_y.clear();
+        self.shear_y.resize(n, 0.0);
+        self.bonded.clear();
+        self.bonded.resize(n, false);
         let mut a = 0;
         for b in 0..n {
             let key = (self.new_pi[b], self.new_pj[b]);
@@ -195,16 +226,13 @@ impl NeighborList {
                 a += 1;
             }
             if a < self.pi.len() && (self.pi[a], self.pj[a]) == key {
-                sx[b] = self.shear_x[a];
-                sy[b] = self.shear_y[a];
-                bd[b] = self.bonded[a];
+                self.shear_x[b] = self.old_sx[a];
+                self.shear_y[b] = self.old_sy[a];
+                self.bonded[b] = self.old_bonded[a];
             }
         }
         std::mem::swap(&mut self.pi, &mut self.new_pi);
         std::mem::swap(&mut self.pj, &mut self.new_pj);
-        self.shear_x = sx;
-        self.shear_y = sy;
-        self.bonded = bd;
     }
 
     /// Every pair closer than the cutoff, by brute force (for tests).
