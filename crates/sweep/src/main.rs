@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod accuracy;
 mod atomic;
 mod claims;
 mod cli_classify;
@@ -53,6 +54,8 @@ enum Command {
     ExportLammps(cli_run::ExportArgs),
     /// Statistics of a signal (slipmap signal.csv or the LAMMPS twin's force file), for comparisons.
     Stats(stats::StatsArgs),
+    /// Work-precision study: error of μ_eff, σ, event statistics and label against wall time, per knob.
+    Accuracy(accuracy::AccuracyArgs),
 }
 
 /// An error with the exit code it should give.
@@ -94,6 +97,7 @@ fn main() -> ExitCode {
         Command::Preset(a) => cli_run::preset(a),
         Command::ExportLammps(a) => cli_run::export_lammps(a),
         Command::Stats(a) => stats::stats(a),
+        Command::Accuracy(a) => accuracy::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,378 @@
+//! `slipmap accuracy`: what accuracy costs in wall time (a work-precision study).
+//!
+//! Two cells of the `paper` preset (K_c = 10 at 2 d/s; K_c = ∞ at 50 d/s), several seeds. One knob
+//! is moved at a time from the defaults; each setting's signal is compared with the finest setting
+//! of that knob on the same seed: μ_eff, σ(F_res), the KS distance of the event intervals and of the
+//! drop sizes, and whether the region label agrees. Every run is timed. Writes
+//! `OUT/accuracy.json`, `OUT/accuracy.md` and `OUT/accuracy.png` (error against wall time, log-log,
+//! one panel per knob, defaults marked).
+//!
+//! Knobs: dt = t_c / {10, 20, 35, 50, 100, 200}; contact stiffness × {0.25 … 4} with g scaled alike
+//! (the reduced-gravity equivalence, PHYSICS.md §4: the static overlap m g / k_n is kept) and γ × √s
+//! (the damping ratio kept); Verlet skin; output interval; simulated length (prefixes of the
+//! default run).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{anyhow, Context};
+use clap::Args;
+use plotters::prelude::*;
+use rayon::prelude::*;
+use serde::Serialize;
+use slipmap_classify::{classify, features, Region, ShearSignal, Thresholds};
+use slipmap_engine::{prepare, shear, Plan, Scene, SignalBuffer};
+
+use crate::Failure;
+
+#[derive(Args)]
+pub struct AccuracyArgs {
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "results/accuracy")]
+    pub out: PathBuf,
+    /// Seeds per cell.
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u64,
+    /// Simulated shear time of every run (s); the first fifth is discarded as the transient.
+    #[arg(long, value_name = "S", default_value_t = 8.0)]
+    pub duration: f64,
+    /// Runs in parallel.
+    #[arg(long, default_value_t = 2)]
+    pub jobs: usize,
+}
+
+/// The cells of the study: (name, K_c override, rate d/s).
+const CELLS: [(&str, &str, f64); 2] = [("K_c = 10, 2 d/s", "10.0", 2.0), ("K_c = inf, 50 d/s", "\"inf\"", 50.0)];
+
+/// One knob: its scene key (or the stiffness pair, or the length prefix), settings, the default,
+/// and the reference (the finest setting).
+struct Knob {
+    name: &'static str,
+    settings: &'static [f64],
+    default: f64,
+    reference: f64,
+}
+
+const KNOBS: [Knob; 5] = [
+    Knob { name: "dt_fraction", settings: &[10.0, 20.0, 35.0, 50.0, 100.0, 200.0], default: 50.0, reference: 200.0 },
+    Knob { name: "stiffness_scale", settings: &[0.25, 0.5, 1.0, 2.0, 4.0], default: 1.0, reference: 4.0 },
+    Knob { name: "skin_d", settings: &[0.05, 0.1, 0.2, 0.4], default: 0.2, reference: 0.05 },
+    // The default is the pre-flight's automatic choice (50, fewer at high rates); marked per cell.
+    Knob { name: "sample_every_steps", settings: &[5.0, 10.0, 20.0, 50.0, 100.0], default: 0.0, reference: 5.0 },
+    Knob { name: "length_fraction", settings: &[0.125, 0.25, 0.5, 1.0], default: 1.0, reference: 1.0 },
+];
+
+/// What one run gives.
+#[derive(Clone, Debug)]
+struct RunResult {
+    wall_s: f64,
+    mu_eff: f64,
+    sd: f64,
+    intervals: Vec<f64>,
+    drops: Vec<f64>,
+    region: Region,
+}
+
+#[derive(Serialize)]
+struct Point {
+    cell: String,
+    knob: String,
+    setting: f64,
+    is_default: bool,
+    seeds: usize,
+    /// Median over seeds of the wall time of one run (s).
+    wall_s: f64,
+    /// Median over seeds of |Δμ_eff| / μ_eff,ref.
+    mu_eff_error: f64,
+    /// Median over seeds of |Δσ| / σ_ref.
+    sd_error: f64,
+    /// Median over seeds of the KS distance to the reference (0–1).
+    ks_intervals: f64,
+    ks_drops: f64,
+    /// Fraction of seeds whose region equals the reference's.
+    label_agreement: f64,
+    /// Runs that failed (their seeds are left out of the medians).
+    failures: Vec<String>,
+}
+
+fn scene_for(cell: usize, seed: u64, knob: &Knob, setting: f64, duration: f64) -> anyhow::Result<Scene> {
+    let (_, kc, rate) = CELLS[cell];
+    let base = Scene::preset("paper").map_err(|e| anyhow!(e))?;
+    let mut sets = vec![
+        format!("drive.kc_g_s2={kc}"),
+        format!("drive.rate_d_s={rate}"),
+        format!("run.duration_s={duration}"),
+        format!("packing.seed={seed}"),
+    ];
+    match knob.name {
+        "dt_fraction" => sets.push(format!("numerics.dt_fraction={setting}")),
+        "stiffness_scale" => {
+            // Stiffer (or softer) contacts under proportionally stronger (weaker) gravity: the same
+            // static overlaps, so the same packing geometry, on a faster (slower) contact clock.
+            // γ × √s keeps the damping ratio ζ = c_n / 2√(k_n m) (so the restitution) unchanged;
+            // without it a stiffer paper law turns underdamped (ζ 1.34 → 0.95 at ×2).
+            let y = base.contact.paper.young_g_cm_s2 * setting;
+            let g = base.cell.gravity_cm_s2 * setting;
+            let gamma = base.contact.paper.gamma_cm_s * setting.sqrt();
+            sets.push(format!("contact.paper.young_g_cm_s2={y}"));
+            sets.push(format!("contact.paper.gamma_cm_s={gamma}"));
+            sets.push(format!("cell.gravity_cm_s2={g}"));
+        }
+        "skin_d" => sets.push(format!("numerics.skin_d={setting}")),
+        "sample_every_steps" => sets.push(format!("numerics.sample_every_steps={}", setting as u64)),
+        _ => {}
+    }
+    base.with_overrides(&sets).map_err(|e| anyhow!(e))
+}
+
+fn run_one(scene: &Scene) -> anyhow::Result<(f64, Vec<slipmap_engine::Sample>)> {
+    let t0 = Instant::now();
+    let plan = Plan::new(scene, None).map_err(|e| anyhow!(e))?;
+    let packing = prepare(&plan).map_err(|e| anyhow!("preparing: {e}"))?;
+    let t1 = Instant::now();
+    let mut sig = SignalBuffer::default();
+    shear(&plan, &packing, &mut sig).map_err(|e| anyhow!("shearing: {e}"))?;
+    // The cost of the shear only (the preparation is shared by every drive of a sweep).
+    let _ = t0;
+    Ok((t1.elapsed().as_secs_f64(), sig.rows))
+}
+
+/// Statistics of the stationary part (after the first fifth) of the first `fraction` of a signal.
+fn analyse(rows: &[slipmap_engine::Sample], fraction: f64, wall_s: f64) -> RunResult {
+    let n = ((rows.len() as f64) * fraction).round() as usize;
+    let rows = &rows[(n / 5).min(n)..n];
+    let f: Vec<f64> = rows.iter().map(|r| r.f_res_dyn).collect();
+    let fy: Vec<f64> = rows.iter().map(|r| r.f_y_dyn).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let m = mean(&f);
+    let sd = (f.iter().map(|v| (v - m).powi(2)).sum::<f64>() / f.len().max(1) as f64).sqrt();
+    let th = Thresholds::default();
+    let (mut intervals, mut drops, mut region) = (Vec::new(), Vec::new(), Region::Undetermined);
+    if f.len() >= slipmap_classify::MIN_SAMPLES {
+        let dt = (rows[rows.len() - 1].t_s - rows[0].t_s) / (rows.len() - 1) as f64;
+        let x = features::running_median(&f, th.median_half);
+        let ev = features::events(&x, th.event_noise_factor * features::noise_floor(&x));
+        intervals = ev.windows(2).map(|w| (w[1].peak - w[0].peak) as f64 * dt).collect();
+        drops = ev.iter().map(|e| x[e.peak] - x[e.trough]).collect();
+        region = classify(&ShearSignal { t0: rows[0].t_s, dt, values: f.clone() }, &th).region;
+    }
+    RunResult { wall_s: wall_s * fraction, mu_eff: m / mean(&fy), sd, intervals, drops, region }
+}
+
+/// Two-sample Kolmogorov–Smirnov distance (1 when one sample is empty and the other not).
+fn ks(a: &[f64], b: &[f64]) -> f64 {
+    if a.is_empty() || b.is_empty() {
+        return if a.is_empty() && b.is_empty() { 0.0 } else { 1.0 };
+    }
+    let (mut a, mut b) = (a.to_vec(), b.to_vec());
+    a.sort_by(f64::total_cmp);
+    b.sort_by(f64::total_cmp);
+    let (mut i, mut j, mut d) = (0, 0, 0.0f64);
+    while i < a.len() && j < b.len() {
+        let x = a[i].min(b[j]);
+        while i < a.len() && a[i] <= x {
+            i += 1;
+        }
+        while j < b.len() && b[j] <= x {
+            j += 1;
+        }
+        d = d.max((i as f64 / a.len() as f64 - j as f64 / b.len() as f64).abs());
+    }
+    d
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+pub fn run(a: AccuracyArgs) -> Result<(), Failure> {
+    if !(a.duration.is_finite() && a.duration > 0.0) || a.seeds == 0 {
+        return Err(crate::input_error(anyhow!("--duration must be > 0 s and --seeds ≥ 1")));
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    // Every distinct scene runs once (the knobs' defaults coincide); the length knob reuses the
+    // default run's prefixes.
+    let mut keys = Vec::new();
+    for cell in 0..CELLS.len() {
+        for seed in 1..=a.seeds {
+            for (k, knob) in KNOBS.iter().enumerate().take(4) {
+                for &s in knob.settings {
+                    keys.push(((cell, seed, k, s.to_bits()), scene_for(cell, seed, knob, s, a.duration)?));
+                }
+            }
+        }
+    }
+    let mut unique: Vec<(String, &Scene)> = keys.iter().map(|(_, sc)| (sc.to_toml(), sc)).collect();
+    unique.sort_by(|x, y| x.0.cmp(&y.0));
+    unique.dedup_by(|x, y| x.0 == y.0);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.jobs.max(1)).build()?;
+    let bar = indicatif::ProgressBar::new(unique.len() as u64);
+    // A run that fails (the d/4 guard at a too coarse step, say) is a result, not an abort.
+    let done: Vec<(String, Result<(f64, Vec<slipmap_engine::Sample>), String>)> = pool.install(|| {
+        unique
+            .par_iter()
+            .with_max_len(1)
+            .map(|(text, scene)| {
+                let r = run_one(scene).map_err(|e| format!("{e:#}"));
+                bar.inc(1);
+                (text.clone(), r)
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let by_scene: std::collections::BTreeMap<_, _> = done.into_iter().collect();
+    let mut runs = std::collections::BTreeMap::new();
+    for (key, scene) in &keys {
+        runs.insert(*key, &by_scene[&scene.to_toml()]);
+    }
+    let get = |cell: usize, seed: u64, k: usize, s: f64| runs[&(cell, seed, k, s.to_bits())];
+    let mut points = Vec::new();
+    for (cell, (cell_name, _, _)) in CELLS.iter().enumerate() {
+        let default_scene = scene_for(cell, 1, &KNOBS[0], 50.0, a.duration)?;
+        let auto_every = Plan::new(&default_scene, None).map_err(|e| anyhow!(e))?.preflight.sample_every as f64;
+        for (k, knob) in KNOBS.iter().enumerate() {
+            let default = if knob.name == "sample_every_steps" { auto_every } else { knob.default };
+            for &s in knob.settings {
+                let mut per_seed = Vec::new();
+                let mut failures = Vec::new();
+                for seed in 1..=a.seeds {
+                    let (this, reference) = if knob.name == "length_fraction" {
+                        (get(cell, seed, 0, 50.0), get(cell, seed, 0, 50.0))
+                    } else {
+                        (get(cell, seed, k, s), get(cell, seed, k, knob.reference))
+                    };
+                    match (this, reference) {
+                        (Ok((w, rows)), Ok((rw, rr))) => {
+                            let frac = if knob.name == "length_fraction" { s } else { 1.0 };
+                            per_seed.push((analyse(rows, frac, *w), analyse(rr, 1.0, *rw)));
+                        }
+                        (Err(e), _) => failures.push(format!("seed {seed}: {e}")),
+                        (_, Err(e)) => failures.push(format!("seed {seed}, reference: {e}")),
+                    }
+                }
+                let col = |f: &dyn Fn(&RunResult, &RunResult) -> f64| median(per_seed.iter().map(|(t, r)| f(t, r)).collect());
+                points.push(Point {
+                    cell: cell_name.to_string(),
+                    knob: knob.name.into(),
+                    setting: s,
+                    is_default: s == default,
+                    seeds: per_seed.len(),
+                    wall_s: col(&|t, _| t.wall_s),
+                    mu_eff_error: col(&|t, r| ((t.mu_eff - r.mu_eff) / r.mu_eff).abs()),
+                    sd_error: col(&|t, r| ((t.sd - r.sd) / r.sd).abs()),
+                    ks_intervals: col(&|t, r| ks(&t.intervals, &r.intervals)),
+                    ks_drops: col(&|t, r| ks(&t.drops, &r.drops)),
+                    label_agreement: per_seed.iter().filter(|(t, r)| t.region == r.region).count() as f64
+                        / per_seed.len() as f64,
+                    failures,
+                });
+            }
+        }
+    }
+    let json = serde_json::json!({
+        "schema": "slipmap-accuracy/1",
+        "engine_version": slipmap_engine::ENGINE_VERSION,
+        "preset": "paper",
+        "duration_s": a.duration,
+        "seeds": a.seeds,
+        "reference": "per knob, its finest setting (dt_fraction 200, stiffness ×4, skin 0.05 d, every 5 steps, the full length)",
+        "points": points,
+    });
+    crate::atomic::write_atomic(&a.out.join("accuracy.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    crate::atomic::write_atomic(&a.out.join("accuracy.md"), markdown(&points, &a).as_bytes())?;
+    plot(&points, &a.out.join("accuracy.png"))?;
+    println!("{}", markdown(&points, &a));
+    Ok(())
+}
+
+fn markdown(points: &[Point], a: &AccuracyArgs) -> String {
+    let mut s = format!(
+        "# Accuracy against cost (`slipmap accuracy --seeds {} --duration {}`)\n\n\
+         Errors against each knob's finest setting on the same seed (median over {} seeds); wall time of \
+         the shear phase of one run on one core. `*` = default.\n\n\
+         | cell | knob | setting | wall (s) | μ_eff error | σ error | KS intervals | KS drops | same label |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+        a.seeds, a.duration, a.seeds
+    );
+    for p in points {
+        if p.seeds == 0 {
+            s += &format!("| {} | {} | {} | failed: {} | | | | | |\n", p.cell, p.knob, p.setting, p.failures.join("; "));
+            continue;
+        }
+        s += &format!(
+            "| {} | {} | {}{} | {:.2} | {:.3} | {:.3} | {:.2} | {:.2} | {:.0} % |\n",
+            p.cell,
+            p.knob,
+            p.setting,
+            if p.is_default { " *" } else { "" },
+            p.wall_s,
+            p.mu_eff_error,
+            p.sd_error,
+            p.ks_intervals,
+            p.ks_drops,
+            100.0 * p.label_agreement
+        );
+    }
+    s
+}
+
+fn plot(points: &[Point], path: &std::path::Path) -> anyhow::Result<()> {
+    crate::cli_classify::font();
+    fn e<E: std::fmt::Debug>(x: E) -> anyhow::Error {
+        anyhow!("drawing: {x:?}")
+    }
+    let root = BitMapBackend::new(path, (1500, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(e)?;
+    let panels = root.split_evenly((2, 3));
+    let colours = [RGBColor(0, 90, 180), RGBColor(200, 60, 0)];
+    for (panel, knob) in panels.iter().zip(KNOBS.iter()) {
+        let pts: Vec<&Point> =
+            points.iter().filter(|p| p.knob == knob.name && p.setting != knob.reference && p.seeds > 0).collect();
+        let floor = 1e-4;
+        let (wmin, wmax) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.wall_s), b.max(p.wall_s)));
+        let (wmin, wmax) = if wmin.is_finite() && wmax > 0.0 { (wmin / 1.5, wmax * 1.5) } else { (0.1, 10.0) };
+        let mut chart = ChartBuilder::on(panel)
+            .caption(format!("{} (reference {})", knob.name, knob.reference), ("sans-serif", 17))
+            .margin(12)
+            .x_label_area_size(38)
+            .y_label_area_size(55)
+            .build_cartesian_2d((wmin..wmax).log_scale(), (floor..2.0f64).log_scale())
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time of one run (s)")
+            .y_desc("|Δμ_eff| / μ_eff")
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(e)?;
+        for (c, (cell, _, _)) in CELLS.iter().enumerate() {
+            let mut series: Vec<&&Point> = pts.iter().filter(|p| p.cell == *cell).collect();
+            series.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
+            let xy: Vec<(f64, f64)> = series.iter().map(|p| (p.wall_s, p.mu_eff_error.max(floor))).collect();
+            let col = colours[c];
+            chart.draw_series(LineSeries::new(xy.clone(), col.stroke_width(2))).map_err(e)?.label(*cell).legend(
+                move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)),
+            );
+            for p in &series {
+                let at = (p.wall_s, p.mu_eff_error.max(floor));
+                let size = if p.is_default { 8 } else { 4 };
+                chart.draw_series(std::iter::once(Circle::new(at, size, col.filled()))).map_err(e)?;
+                chart
+                    .draw_series(std::iter::once(Text::new(format!("{}", p.setting), at, ("sans-serif", 11))))
+                    .map_err(e)?;
+            }
+        }
+        chart.configure_series_labels().border_style(BLACK).label_font(("sans-serif", 12)).draw().map_err(e)?;
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
