@@ -7,7 +7,7 @@ use common::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use slipmap_engine::law::{
-    Cohesion, ConstantVelocity, ContactLaw, Coulomb, Friction, Frictionless, Hooke, Model, NoCohesion,
+    Cohesion, ConstantVelocity, ContactLaw, Coulomb, Friction, Frictionless, Hooke, NoCohesion,
     NoGravity, NoSpin, PaperCohesion, PaperLaw, Profile, Rotation, Spin, SpringDrive, Weight,
 };
 use slipmap_engine::neighbor::NeighborList;
