@@ -13,23 +13,6 @@ use slipmap_engine::law::{
 use slipmap_engine::neighbor::NeighborList;
 use slipmap_engine::{prepare, shear, Disk, DiskKind, Engine, NullSink, Plan, RunError, Scene, SignalBuffer, World};
 
-/// A small cell (60 grains in rows of 10) of the `paper` preset with `key=value` overrides.
-fn small(sets: &[String]) -> Scene {
-    let text = r#"
-preset = "paper"
-[cell]
-mobile_disks = 60
-disks_per_row = 10
-[packing]
-settle_s = 0.4
-relax_s = 0.1
-cover_settle_s = 0.2
-[run]
-duration_s = 0.3
-"#;
-    Scene::from_toml_str(text, "small.toml").unwrap().with_overrides(sets).unwrap()
-}
-
 fn stats(rows: &[slipmap_engine::Sample]) -> (f64, f64) {
     let n = rows.len() as f64;
     let mean = rows.iter().map(|r| r.f_res_dyn).sum::<f64>() / n;
@@ -41,7 +24,7 @@ fn stats(rows: &[slipmap_engine::Sample]) -> (f64, f64) {
 fn hard_case_1_cover_stiffness_from_1e_minus_3_to_1e9_and_infinite() {
     // One packing, sheared at 5 d/s with K_c over twelve decades and at K_c = ∞.
     let mut results = Vec::new();
-    let base = small(&["drive.rate_d_s=5.0".into()]);
+    let base = small(&["drive.rate_d_s=5.0"]);
     let packing = prepare(&Plan::new(&base, None).unwrap()).unwrap();
     for kc in ["1e-3", "1.0", "1e3", "1e6", "1e9", "\"inf\""] {
         let scene = base.with_overrides(&[format!("drive.kc_g_s2={kc}")]).unwrap();
@@ -117,7 +100,7 @@ fn hard_case_2_shear_rates_up_to_1000_d_per_s() {
     }
     // The paper's stiffness at 1000 d/s: the impacts overlap beyond d/4 and the guard stops the
     // run with a named error (hard case 6's choice), rather than simulating garbage.
-    let scene = small(&["drive.rate_d_s=1000.0".into(), "drive.kc_g_s2=\"inf\"".into(), "run.duration_s=0.05".into()]);
+    let scene = small(&["drive.rate_d_s=1000.0", "drive.kc_g_s2=\"inf\"", "run.duration_s=0.05"]);
     let plan = Plan::new(&scene, None).unwrap();
     let packing = prepare(&plan).unwrap();
     match shear(&plan, &packing, &mut NullSink) {
@@ -242,7 +225,7 @@ fn hard_case_5_paper_overdamped_law_is_stable_up_to_its_time_step_limit() {
 fn hard_case_6_overlap_towards_d_over_4_stops_with_a_clear_message() {
     // A heavy cover on soft disks: the static overlap alone exceeds d/4. The choice documented
     // in the README: the guard stops the run (no adaptive step), naming step, time and disks.
-    let scene = small(&["contact.paper.young_g_cm_s2=40.0".into(), "cover.mass_g=30.0".into()]);
+    let scene = small(&["contact.paper.young_g_cm_s2=40.0", "cover.mass_g=30.0"]);
     let plan = Plan::new(&scene, None);
     let err = match plan {
         // Pre-flight may already refuse it (static overlap estimate above d/4)...

@@ -1,25 +1,10 @@
 //! Scene → plan → packing → shear: determinism, packing reuse, presets, refusals, the guard.
 
+mod common;
+
+use common::small;
 use slipmap_engine::scene::{LawKind, Protocol};
 use slipmap_engine::{prepare, shear, CsvSink, Packing, Plan, RunError, Scene, SceneError, Stiffness};
-
-/// A small, quick cell: 60 grains in rows of 10, with `key=value` overrides.
-fn small(sets: &[&str]) -> Scene {
-    let text = r#"
-preset = "paper"
-[cell]
-mobile_disks = 60
-disks_per_row = 10
-[packing]
-settle_s = 0.4
-relax_s = 0.1
-cover_settle_s = 0.2
-[run]
-duration_s = 0.3
-"#;
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    Scene::from_toml_str(text, "small.toml").unwrap().with_overrides(&sets).unwrap()
-}
 
 fn csv_of(plan: &Plan, packing: &Packing) -> Vec<u8> {
     let mut sink = CsvSink::new(Vec::new());
@@ -42,7 +27,7 @@ fn same_scene_and_seed_give_identical_signal_bytes() {
 
 #[test]
 fn a_saved_packing_reused_for_another_drive_gives_the_same_run() {
-    let scene = small(&[]);
+    let scene = small::<&str>(&[]);
     let plan = Plan::new(&scene, None).unwrap();
     let packing = prepare(&plan).unwrap();
     // Another drive shares the packing key: prepare once, save, load, shear.

@@ -4,7 +4,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use slipmap_engine::law::{ConstantVelocity, Hooke, Model, Profile};
-use slipmap_engine::{Disk, DiskKind};
+use slipmap_engine::{Disk, DiskKind, Scene};
 
 pub const D: f64 = 0.02;
 pub const R: f64 = 0.01;
@@ -75,3 +75,22 @@ pub fn vibrating_crystal(seed: u64, speed: f64) -> (Vec<Disk>, f64) {
     (disks, len)
 }
 
+
+/// A small, quick cell of the `paper` preset: 60 grains in rows of 10, short preparation and run,
+/// with `key=value` overrides.
+pub fn small<S: AsRef<str>>(sets: &[S]) -> Scene {
+    let text = r#"
+preset = "paper"
+[cell]
+mobile_disks = 60
+disks_per_row = 10
+[packing]
+settle_s = 0.4
+relax_s = 0.1
+cover_settle_s = 0.2
+[run]
+duration_s = 0.3
+"#;
+    let sets: Vec<String> = sets.iter().map(|s| s.as_ref().to_string()).collect();
+    Scene::from_toml_str(text, "small.toml").unwrap().with_overrides(&sets).unwrap()
+}
