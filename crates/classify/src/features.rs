@@ -24,7 +24,8 @@ pub fn running_median(x: &[f64], half: usize) -> Vec<f64> {
     out
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// The median (the upper one for an even count); NaN for an empty slice. Reorders `v`.
+pub fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }

@@ -162,7 +162,7 @@ impl Engine {
         Ok(steps)
     }
 
-    /// One velocity-Verlet step.
+    /// One velocity-Verlet step (a run of one step without output).
     pub fn step_once<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
     where
         L: ContactLaw,
@@ -172,8 +172,7 @@ impl Engine {
         G: Gravity,
         D: Drive,
     {
-        let isa = self.isa;
-        isa.run(#[inline(always)] || self.verlet_step(m))
+        self.run(m, 1, u64::MAX, &mut crate::sink::NullSink).map(|_| ())
     }
 
     #[inline(always)]

@@ -126,15 +126,13 @@ fn scene_for(cell: usize, seed: u64, knob: &Knob, setting: f64, duration: f64) -
 }
 
 fn run_one(scene: &Scene) -> anyhow::Result<(f64, Vec<slipmap_engine::Sample>)> {
-    let t0 = Instant::now();
     let plan = Plan::new(scene, None).map_err(|e| anyhow!(e))?;
     let packing = prepare(&plan).map_err(|e| anyhow!("preparing: {e}"))?;
-    let t1 = Instant::now();
+    // The cost of the shear only (the preparation is shared by every drive of a sweep).
+    let t0 = Instant::now();
     let mut sig = SignalBuffer::default();
     shear(&plan, &packing, &mut sig).map_err(|e| anyhow!("shearing: {e}"))?;
-    // The cost of the shear only (the preparation is shared by every drive of a sweep).
-    let _ = t0;
-    Ok((t1.elapsed().as_secs_f64(), sig.rows))
+    Ok((t0.elapsed().as_secs_f64(), sig.rows))
 }
 
 /// Statistics of the stationary part (after the first fifth) of the first `fraction` of a signal.
@@ -179,19 +177,6 @@ fn ks(a: &[f64], b: &[f64]) -> f64 {
         d = d.max((i as f64 / a.len() as f64 - j as f64 / b.len() as f64).abs());
     }
     d
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 pub fn run(a: AccuracyArgs) -> Result<(), Failure> {
@@ -259,7 +244,9 @@ pub fn run(a: AccuracyArgs) -> Result<(), Failure> {
                         (_, Err(e)) => failures.push(format!("seed {seed}, reference: {e}")),
                     }
                 }
-                let col = |f: &dyn Fn(&RunResult, &RunResult) -> f64| median(per_seed.iter().map(|(t, r)| f(t, r)).collect());
+                let col = |f: &dyn Fn(&RunResult, &RunResult) -> f64| {
+                    features::median(&mut per_seed.iter().map(|(t, r)| f(t, r)).collect::<Vec<_>>())
+                };
                 points.push(Point {
                     cell: cell_name.to_string(),
                     knob: knob.name.into(),
