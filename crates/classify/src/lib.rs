@@ -433,6 +433,18 @@ impl Streaming {
         (r != Region::Undetermined && last.iter().all(|e| e.1 == r && e.2 >= 0.8)).then_some(r)
     }
 
+    /// The label of the trailing run of evaluations that agree on one determined region with
+    /// confidence ≥ 0.8, how many evaluations that run has, and how many samples it spans (from its
+    /// first evaluation to the last). None when the last evaluation is not such a label.
+    /// The sweeps' stopping rule asks how long a label has *held*, in cycles, from this.
+    pub fn held(&self) -> Option<(Region, usize, usize)> {
+        let sure = |e: &(usize, Region, f64)| e.1 != Region::Undetermined && e.2 >= 0.8;
+        let last = *self.history.last().filter(|e| sure(e))?;
+        let run = self.history.iter().rev().take_while(|e| sure(e) && e.1 == last.1).count();
+        let first = self.history[self.history.len() - run];
+        Some((last.1, run, last.0 - first.0))
+    }
+
     /// (samples, region, confidence) at each evaluation.
     pub fn history(&self) -> &[(usize, Region, f64)] {
         &self.history

@@ -264,6 +264,47 @@ fn streaming_gives_the_batch_answer_and_settles() {
         if batch.region == region && batch.confidence >= 0.9 {
             assert_eq!(st.settled(), Some(region), "{region}: history {:?}", st.history());
         }
+        // `held` measures the trailing run of sure, agreeing evaluations.
+        let h = st.history();
+        let sure = |e: &(usize, Region, f64)| e.1 != Region::Undetermined && e.2 >= 0.8;
+        match st.held() {
+            Some((r, n, span)) => {
+                let tail = &h[h.len() - n..];
+                assert!(tail.iter().all(|e| e.1 == r && sure(e)), "{region}: {h:?}");
+                assert_eq!(span, tail[n - 1].0 - tail[0].0);
+                assert!(n == h.len() || !(sure(&h[h.len() - n - 1]) && h[h.len() - n - 1].1 == r), "{region}: run not maximal");
+                if st.settled().is_some() {
+                    assert!(n >= 3);
+                }
+            }
+            None => assert!(!sure(h.last().unwrap())),
+        }
+    }
+}
+
+#[test]
+fn held_is_none_until_a_sure_label_and_resets_when_it_changes() {
+    let th = Thresholds::default();
+    let mut st = slipmap_classify::Streaming::new(th.clone());
+    assert_eq!(st.held(), None);
+    // A regular washboard (V) followed by a long flat stretch: the label must change or lose
+    // confidence, and the held run restarts (or ends) with it.
+    let s = generate(Region::V, 5);
+    for (k, &v) in s.values.iter().enumerate() {
+        st.push(s.t0 + k as f64 * s.dt, v);
+    }
+    let before = st.held();
+    let n0 = s.values.len();
+    for k in 0..4 * n0 {
+        st.push(s.t0 + (n0 + k) as f64 * s.dt, 0.0);
+    }
+    let after = st.held();
+    assert_ne!(before, after, "history {:?}", st.history());
+    if let (Some((r0, _, _)), Some((r1, n1, _))) = (before, after) {
+        if r0 != r1 {
+            let h = st.history();
+            assert!(h[h.len() - n1 - 1].1 != r1 || h[h.len() - n1 - 1].2 < 0.8);
+        }
     }
 }
 

@@ -20,6 +20,7 @@ mod plot;
 mod runner;
 mod scene_args;
 mod stats;
+mod stopping;
 
 #[derive(Parser)]
 #[command(name = "slipmap", version, about = "Stick-slip phase diagrams of a sheared 2D disk cell (Pozo & Olivi-Tran)")]
@@ -56,6 +57,8 @@ enum Command {
     Stats(stats::StatsArgs),
     /// Work-precision study: error of μ_eff, σ, event statistics and label against wall time, per knob.
     Accuracy(accuracy::AccuracyArgs),
+    /// How long a run must be before its label stops changing; calibrates the sweeps' stopping rule.
+    Stopping(stopping::StoppingArgs),
 }
 
 /// An error with the exit code it should give.
@@ -98,6 +101,7 @@ fn main() -> ExitCode {
         Command::ExportLammps(a) => cli_run::export_lammps(a),
         Command::Stats(a) => stats::stats(a),
         Command::Accuracy(a) => accuracy::run(a),
+        Command::Stopping(a) => stopping::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -14,7 +14,7 @@ use slipmap_engine::{Scene, Stiffness, ENGINE_VERSION};
 
 /// Version of the cell rules (run length, discard, early stop, classification): part of every
 /// cell hash, bumped whenever a rule changes what a cell computes.
-pub const CELL_RULES: &str = "cells/1";
+pub const CELL_RULES: &str = "cells/2";
 
 /// Force drop of one stick-slip cycle measured in LAMMPS (PHYSICS.md §5), for the run length.
 pub const CYCLE_DROP_DYN: f64 = 0.4;
@@ -83,7 +83,7 @@ pub struct Fidelity {
     pub max_duration_s: f64,
     /// Packing seeds per cell (1..=seeds).
     pub seeds: u64,
-    /// Stop a cell early once the streaming classifier has settled.
+    /// Stop a cell early once its streaming label has held as long as `runner::SWEEP_HOLD` asks.
     pub early_stop: bool,
 }
 

@@ -118,7 +118,7 @@ where
     let n = |f: &dyn Fn(&crate::runner::DiagramCell) -> bool| d.cells.iter().filter(|c| f(c)).count();
     let notes = [
         format!("{} cells", d.cells.len()),
-        format!("{} stopped early (settled)", n(&|c| c.stopped_early)),
+        format!("{} stopped early (label held)", n(&|c| c.stopped_early)),
         format!("{} stopped by the guard", n(&|c| c.status != "ok")),
         "∞ = constant velocity".to_string(),
     ];
