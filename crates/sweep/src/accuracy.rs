@@ -62,6 +62,9 @@ const KNOBS: [Knob; 5] = [
     Knob { name: "length_fraction", settings: &[0.125, 0.25, 0.5, 1.0], default: 1.0, reference: 1.0 },
 ];
 
+/// The pseudo-knob of the seed-to-seed scatter at the defaults (every pair of seeds).
+const SEED_FLOOR: &str = "seed_to_seed";
+
 /// What one run gives.
 #[derive(Clone, Debug)]
 struct RunResult {
@@ -157,6 +160,25 @@ fn analyse(rows: &[slipmap_engine::Sample], fraction: f64, wall_s: f64) -> RunRe
     RunResult { wall_s: wall_s * fraction, mu_eff: m / mean(&fy), sd, intervals, drops, region }
 }
 
+/// The errors of each run of `pairs` against its reference (median over the pairs), as one point.
+fn compare(cell: &str, knob: &str, setting: f64, is_default: bool, pairs: &[(RunResult, RunResult)], failures: Vec<String>) -> Point {
+    let col = |f: &dyn Fn(&RunResult, &RunResult) -> f64| features::median(&mut pairs.iter().map(|(t, r)| f(t, r)).collect::<Vec<_>>());
+    Point {
+        cell: cell.to_string(),
+        knob: knob.into(),
+        setting,
+        is_default,
+        seeds: pairs.len(),
+        wall_s: col(&|t, _| t.wall_s),
+        mu_eff_error: col(&|t, r| ((t.mu_eff - r.mu_eff) / r.mu_eff).abs()),
+        sd_error: col(&|t, r| ((t.sd - r.sd) / r.sd).abs()),
+        ks_intervals: col(&|t, r| ks(&t.intervals, &r.intervals)),
+        ks_drops: col(&|t, r| ks(&t.drops, &r.drops)),
+        label_agreement: pairs.iter().filter(|(t, r)| t.region == r.region).count() as f64 / pairs.len() as f64,
+        failures,
+    }
+}
+
 /// Two-sample Kolmogorov–Smirnov distance (1 when one sample is empty and the other not).
 fn ks(a: &[f64], b: &[f64]) -> f64 {
     if a.is_empty() || b.is_empty() {
@@ -244,26 +266,25 @@ pub fn run(a: AccuracyArgs) -> Result<(), Failure> {
                         (_, Err(e)) => failures.push(format!("seed {seed}, reference: {e}")),
                     }
                 }
-                let col = |f: &dyn Fn(&RunResult, &RunResult) -> f64| {
-                    features::median(&mut per_seed.iter().map(|(t, r)| f(t, r)).collect::<Vec<_>>())
-                };
-                points.push(Point {
-                    cell: cell_name.to_string(),
-                    knob: knob.name.into(),
-                    setting: s,
-                    is_default: s == default,
-                    seeds: per_seed.len(),
-                    wall_s: col(&|t, _| t.wall_s),
-                    mu_eff_error: col(&|t, r| ((t.mu_eff - r.mu_eff) / r.mu_eff).abs()),
-                    sd_error: col(&|t, r| ((t.sd - r.sd) / r.sd).abs()),
-                    ks_intervals: col(&|t, r| ks(&t.intervals, &r.intervals)),
-                    ks_drops: col(&|t, r| ks(&t.drops, &r.drops)),
-                    label_agreement: per_seed.iter().filter(|(t, r)| t.region == r.region).count() as f64
-                        / per_seed.len() as f64,
-                    failures,
-                });
+                points.push(compare(cell_name, knob.name, s, s == default, &per_seed, failures));
             }
         }
+    }
+    // The floor: two different packings at the default setting differ by this much, so a knob's
+    // error at or below it is indistinguishable from a change of seed (the runs are chaotic).
+    for (cell, (cell_name, _, _)) in CELLS.iter().enumerate() {
+        let mut pairs = Vec::new();
+        for i in 1..=a.seeds {
+            for j in i + 1..=a.seeds {
+                if let (Ok((w, ri)), Ok((_, rj))) = (get(cell, i, 0, 50.0), get(cell, j, 0, 50.0)) {
+                    pairs.push((analyse(ri, 1.0, *w), analyse(rj, 1.0, 0.0)));
+                }
+            }
+        }
+        if pairs.is_empty() {
+            continue;
+        }
+        points.push(compare(cell_name, SEED_FLOOR, 0.0, false, &pairs, Vec::new()));
     }
     let json = serde_json::json!({
         "schema": "slipmap-accuracy/1",
@@ -285,7 +306,9 @@ fn markdown(points: &[Point], a: &AccuracyArgs) -> String {
     let mut s = format!(
         "# Accuracy against cost (`slipmap accuracy --seeds {} --duration {}`)\n\n\
          Errors against each knob's finest setting on the same seed (median over {} seeds); wall time of \
-         the shear phase of one run on one core. `*` = default.\n\n\
+         the shear phase of one run on one core. `*` = default (= the sweeps' quick and full dt). \
+         `seed_to_seed`: two different packings at the defaults (median over pairs of seeds): an error \
+         at or below it cannot be told from a change of seed.\n\n\
          | cell | knob | setting | wall (s) | μ_eff error | σ error | KS intervals | KS drops | same label |\n\
          |---|---|---|---|---|---|---|---|---|\n",
         a.seeds, a.duration, a.seeds
@@ -314,9 +337,7 @@ fn markdown(points: &[Point], a: &AccuracyArgs) -> String {
 
 fn plot(points: &[Point], path: &std::path::Path) -> anyhow::Result<()> {
     crate::cli_classify::font();
-    fn e<E: std::fmt::Debug>(x: E) -> anyhow::Error {
-        anyhow!("drawing: {x:?}")
-    }
+    use crate::plot::drawing_error as e;
     let root = BitMapBackend::new(path, (1500, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     let panels = root.split_evenly((2, 3));
@@ -342,6 +363,16 @@ fn plot(points: &[Point], path: &std::path::Path) -> anyhow::Result<()> {
             .draw()
             .map_err(e)?;
         for (c, (cell, _, _)) in CELLS.iter().enumerate() {
+            // The seed-to-seed floor of this cell, dashed.
+            if let Some(f) = points.iter().find(|p| p.knob == SEED_FLOOR && p.cell == *cell) {
+                let y = f.mu_eff_error.max(floor);
+                let col = colours[c];
+                chart
+                    .draw_series(DashedLineSeries::new(vec![(wmin, y), (wmax, y)], 6, 4, col.stroke_width(1)))
+                    .map_err(e)?
+                    .label(format!("{cell}: seed to seed"))
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(1)));
+            }
             let mut series: Vec<&&Point> = pts.iter().filter(|p| p.cell == *cell).collect();
             series.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
             let xy: Vec<(f64, f64)> = series.iter().map(|p| (p.wall_s, p.mu_eff_error.max(floor))).collect();
@@ -354,7 +385,11 @@ fn plot(points: &[Point], path: &std::path::Path) -> anyhow::Result<()> {
                 let size = if p.is_default { 8 } else { 4 };
                 chart.draw_series(std::iter::once(Circle::new(at, size, col.filled()))).map_err(e)?;
                 chart
-                    .draw_series(std::iter::once(Text::new(format!("{}", p.setting), at, ("sans-serif", 11))))
+                    .draw_series(std::iter::once(Text::new(
+                        if p.is_default && knob.name == "dt_fraction" { format!("{} = quick, full", p.setting) } else { format!("{}", p.setting) },
+                        at,
+                        ("sans-serif", 11),
+                    )))
                     .map_err(e)?;
             }
         }

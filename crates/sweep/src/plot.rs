@@ -13,6 +13,11 @@ use crate::runner::Diagram;
 /// Where ∞ is drawn on the K_c axis.
 pub const INF_AT: f64 = 100.0;
 
+/// A plotters error as an anyhow error (`.map_err(drawing_error)`).
+pub fn drawing_error<E: std::fmt::Debug>(x: E) -> anyhow::Error {
+    anyhow::anyhow!("drawing: {x:?}")
+}
+
 pub fn colour(r: Region) -> RGBColor {
     match r {
         Region::I => RGBColor(31, 119, 180),

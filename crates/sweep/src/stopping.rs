@@ -82,6 +82,9 @@ struct Run {
     full: (f64, f64),
 }
 
+/// The (discard, end) of a run's window (s).
+type Window = fn(&Run) -> (f64, f64);
+
 /// Where a replay stopped and with which label.
 #[derive(Clone, Copy, Debug)]
 struct Outcome {
@@ -233,7 +236,7 @@ pub fn run(a: StoppingArgs) -> Result<(), Failure> {
 
     // Scores on the held-out seeds, against the long runs' labels.
     let mut scores = Vec::new();
-    let windows: [(&str, fn(&Run) -> (f64, f64)); 2] = [("quick", |r| r.quick), ("full", |r| r.full)];
+    let windows: [(&str, Window); 2] = [("quick", |r| r.quick), ("full", |r| r.full)];
     for (wname, window) in windows {
         let usable: Vec<usize> = score_set.iter().copied().filter(|&i| window(&runs[i]).1 <= runs[i].long.1 + 1e-9).collect();
         let fixed_sim: f64 = usable.iter().map(|&i| window(&runs[i]).1).sum();
@@ -387,9 +390,7 @@ fn markdown(a: &StoppingArgs, rule: &HoldRule, table: &[serde_json::Value], scor
 
 fn plot(runs: &[RunSummary], path: &std::path::Path) -> anyhow::Result<()> {
     crate::cli_classify::font();
-    fn e<E: std::fmt::Debug>(x: E) -> anyhow::Error {
-        anyhow!("drawing: {x:?}")
-    }
+    use crate::plot::drawing_error as e;
     let root = BitMapBackend::new(path, (1500, 800)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     let (left, right) = root.split_horizontally(900);
