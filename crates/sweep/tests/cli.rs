@@ -117,6 +117,10 @@ fn bad_input_gets_a_clear_error_and_exit_code_2() {
         (vec!["run", "--set", "nope.x=1", "--out", o_str], vec!["unknown field `nope`"]),
         (vec!["run", "--packing", "tight", "--out", o_str], vec!["protocol", "tight"]),
         (vec!["run", "--preset", "papr", "--out", o_str], vec!["papr", "paper-literal"]),
+        // The studies refuse settings they cannot calibrate or score with, before running anything.
+        (vec!["stopping", "--seeds", "1", "--out", o_str], vec!["--seeds ≥ 2", "got 1 seeds"]),
+        (vec!["stopping", "--min-duration", "30", "--max-duration", "10", "--out", o_str], vec!["--min-duration ≤ --max-duration", "30…10 s"]),
+        (vec!["accuracy", "--duration", "0", "--out", o_str], vec!["--duration must be > 0 s"]),
     ];
     for (args, needles) in cases {
         let o = slipmap(&args);
