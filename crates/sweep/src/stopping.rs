@@ -45,7 +45,8 @@ pub struct StoppingArgs {
     pub jobs: usize,
 }
 
-/// (sweep, K_c g/s² or ∞, rate d/s): cells whose quick label was each of I–V somewhere.
+/// (sweep, K_c g/s² or ∞, rate d/s): cells whose label in the quick diagrams of the earlier rule
+/// (cells/1) was each of I–V somewhere; the comment gives that label.
 const CELLS: [(&str, Option<f64>, f64); 10] = [
     ("fig1", Some(10.0), 2.0),  // II
     ("fig1", Some(1.0), 5.0),   // II
