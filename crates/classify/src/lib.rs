@@ -401,8 +401,9 @@ impl Streaming {
         Streaming { th, t0: None, dt: None, values: Vec::new(), next_eval: 256, history: Vec::new() }
     }
 
-    /// Add one sample (uniform spacing: the spacing of the first two samples is used).
-    pub fn push(&mut self, t: f64, f: f64) {
+    /// Add one sample (uniform spacing: the spacing of the first two samples is used). True when
+    /// this sample triggered an evaluation (only then can `settled` or `held` change).
+    pub fn push(&mut self, t: f64, f: f64) -> bool {
         match (self.t0, self.dt) {
             (None, _) => self.t0 = Some(t),
             (Some(t0), None) => self.dt = Some(t - t0),
@@ -413,7 +414,9 @@ impl Streaming {
             let r = self.report();
             self.history.push((self.values.len(), r.region, r.confidence));
             self.next_eval = self.values.len() + (self.values.len() / 4).max(64);
+            return true;
         }
+        false
     }
 
     /// The label on all samples so far (identical to the batch classifier's).

@@ -253,9 +253,12 @@ fn streaming_gives_the_batch_answer_and_settles() {
     for region in [Region::V, Region::IV, Region::II] {
         let s = generate(region, 11);
         let mut st = slipmap_classify::Streaming::new(th.clone());
+        let mut evaluations = 0;
         for (k, &v) in s.values.iter().enumerate() {
-            st.push(s.t0 + k as f64 * s.dt, v);
+            evaluations += usize::from(st.push(s.t0 + k as f64 * s.dt, v));
         }
+        // `push` says exactly when it evaluated.
+        assert_eq!(evaluations, st.history().len());
         let batch = classify(&s, &th);
         let stream = st.report();
         assert_eq!(stream.region, batch.region);

@@ -174,8 +174,8 @@ impl Sink for EarlyStop {
         if s.step <= self.discard_step || !self.enabled {
             return Ok(Flow::Continue);
         }
-        self.stream.push(s.t_s, s.f_res_dyn);
-        if self.rule.stops(self.stream.held(), self.row_dt_s, self.cycle_s) {
+        // The label can only change at an evaluation: the rule is asked then, not every sample.
+        if self.stream.push(s.t_s, s.f_res_dyn) && self.rule.stops(self.stream.held(), self.row_dt_s, self.cycle_s) {
             self.stopped = true;
             return Ok(Flow::Stop);
         }
@@ -239,16 +239,12 @@ pub fn run_cell(cell: &Cell, sweep: &str, layout: &Layout, packings: &Packings) 
         Err(e) => ("failed", Some(e.to_string()), engine.step as f64 * pf.dt_s, engine.max_overlap),
     };
     // Classify the stationary part of both forces from the written signal.
-    let text = fs::read_to_string(&csv_tmp)?;
     let (mut t, mut fg, mut fs_, mut y) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for line in text.lines().skip(1) {
-        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
-        if v.len() == 7 && v[0] > cell.discard_s {
-            t.push(v[0]);
-            fg.push(v[1]);
-            fs_.push(v[3]);
-            y.push(v[5]);
-        }
+    for v in read_cell_rows(&csv_tmp)?.into_iter().filter(|v| v[0] > cell.discard_s) {
+        t.push(v[0]);
+        fg.push(v[1]);
+        fs_.push(v[3]);
+        y.push(v[5]);
     }
     let th = Thresholds::default();
     let judge = |f: &[f64]| -> (Region, f64, serde_json::Value) {
@@ -288,6 +284,20 @@ pub fn run_cell(cell: &Cell, sweep: &str, layout: &Layout, packings: &Packings) 
         report_spring: js,
         scene: cell.scene.to_toml(),
     })
+}
+
+/// The rows of a cell's signal CSV (t_s, f_res_dyn, f_y_dyn, f_spring_dyn, x, y, vx); rows that are
+/// not seven numbers are skipped.
+pub fn read_cell_rows(path: &Path) -> std::io::Result<Vec<[f64; 7]>> {
+    let text = fs::read_to_string(path)?;
+    Ok(text
+        .lines()
+        .skip(1)
+        .filter_map(|line| {
+            let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+            v.try_into().ok()
+        })
+        .collect())
 }
 
 /// Run the given cells of `plan` into `layout` with `jobs` threads; finished cells are skipped.

@@ -21,7 +21,7 @@ use slipmap_classify::{Region, Streaming, Thresholds};
 use slipmap_engine::Stiffness;
 
 use crate::plan::{run_length, Cell, Fidelity, GridOverride, SweepFile, SweepPlan, BUILTIN};
-use crate::runner::{run_cells, HoldRule, Layout};
+use crate::runner::{read_cell_rows, run_cells, HoldRule, Layout};
 use crate::Failure;
 
 #[derive(Args)]
@@ -107,7 +107,6 @@ enum Rule<'a> {
 fn replay(run: &Run, (from, to): (f64, f64), rule: &Rule) -> (Outcome, Vec<(f64, Region, f64)>) {
     let mut st = Streaming::new(Thresholds::default());
     let mut times = Vec::new();
-    let mut seen = 0;
     let min_t = from + (to - from) / 3.0;
     let mut stopped = false;
     for (&t, &f) in run.t.iter().zip(&run.f) {
@@ -117,12 +116,10 @@ fn replay(run: &Run, (from, to): (f64, f64), rule: &Rule) -> (Outcome, Vec<(f64,
         if t > to + 1e-9 {
             break;
         }
-        st.push(t, f);
         times.push(t);
-        if st.history().len() == seen {
+        if !st.push(t, f) {
             continue;
         }
-        seen = st.history().len();
         let stop = match rule {
             Rule::Fixed => false,
             Rule::Settled => t >= min_t && st.settled().is_some(),
@@ -300,15 +297,8 @@ fn long_runs(a: &StoppingArgs) -> anyhow::Result<Vec<Run>> {
         eprintln!("{name}: {} long runs", cells.len());
         run_cells(&plan, &cells, &layout, a.jobs, false)?;
         for c in cells {
-            let text = std::fs::read_to_string(layout.cell_csv(&c.hash))?;
-            let (mut t, mut f) = (Vec::new(), Vec::new());
-            for line in text.lines().skip(1) {
-                let mut v = line.split(',').map(|x| x.parse::<f64>().unwrap_or(f64::NAN));
-                if let (Some(ti), Some(fi)) = (v.next(), v.next()) {
-                    t.push(ti);
-                    f.push(fi);
-                }
-            }
+            let rows = read_cell_rows(&layout.cell_csv(&c.hash))?;
+            let (t, f): (Vec<f64>, Vec<f64>) = rows.iter().map(|v| (v[0], v[1])).unzip();
             let bounds = |fid: &Fidelity| {
                 let (duration, _, discard, _) = run_length(&c.scene, c.kc, c.rate, fid);
                 (discard, duration)
