@@ -26,7 +26,7 @@ pub mod features;
 pub mod signal;
 
 pub use error::SignalError;
-pub use signal::{read_signal, Column, Loaded, ReadOptions, ShearSignal, MAX_GRID};
+pub use signal::{read_signal, read_signal_text, Column, Loaded, ReadOptions, ShearSignal, TextFormat, UsedColumn, MAX_GRID};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,8 +1,11 @@
-//! Reading a signal from what a user brings: CSV, TSV or whitespace-separated text (header line
-//! optional, `#` comments), or JSON `{"t": [...], "f": [...]}`; then resampling onto a uniform grid.
+//! Reading a signal from what a user brings: CSV, `;`-separated (decimal commas allowed), TSV or
+//! whitespace-separated text (header line optional, `#` comments; a pandas `to_csv()` index
+//! column recognised), or JSON `{"t": [...], "f": [...]}`, from a file or standard input (`-`);
+//! then resampling onto a uniform grid.
 //!
 //! Text is read in two streaming passes (time range and count, then bin averages onto the grid),
-//! so a 10⁷-row file needs memory only for the grid, at most [`MAX_GRID`] samples.
+//! so a 10⁷-row file needs memory only for the grid, at most [`MAX_GRID`] samples. Standard
+//! input is read into memory first (it cannot be read twice).
 
 use std::fs::File;
 use std::io::{BufRead, BufReader};
@@ -91,10 +94,41 @@ pub struct ReadOptions {
     pub interpolate_nan: bool,
 }
 
+/// A column the reader used: 1-based index and header name (when there is a header).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct UsedColumn {
+    pub index: usize,
+    pub name: Option<String>,
+}
+
+impl std::fmt::Display for UsedColumn {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.name {
+            Some(n) => write!(f, "`{n}` (column {})", self.index),
+            None => write!(f, "column {}", self.index),
+        }
+    }
+}
+
+/// How a text file was read: what the reader decided, so it can be printed and recorded.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TextFormat {
+    pub time: UsedColumn,
+    pub force: UsedColumn,
+    /// "comma", "semicolon", "tab" or "whitespace".
+    pub separator: &'static str,
+    /// Numbers written with a decimal comma (`0,25`), read as `0.25`.
+    pub decimal_comma: bool,
+    /// A leading unnamed integer column (pandas' `DataFrame.to_csv()` index) left out.
+    pub index_column_skipped: bool,
+}
+
 /// A signal as read, with what the reader had to do to it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Loaded {
     pub signal: ShearSignal,
+    /// For text input, the columns and conventions used; `None` for JSON (`t` and `f`).
+    pub format: Option<TextFormat>,
     /// Data rows read.
     pub rows: usize,
     /// Force values given as NaN and interpolated over (only with `interpolate_nan`).
@@ -103,8 +137,21 @@ pub struct Loaded {
     pub resampled: bool,
 }
 
-/// Read a signal file (text or JSON) with the given column choice.
+/// Where the text comes from: a file (read twice, streaming) or text already in memory (stdin).
+#[derive(Clone, Copy)]
+enum Source<'a> {
+    File(&'a Path),
+    Text(&'a str),
+}
+
+/// Read a signal file (text or JSON) with the given column choice; `-` reads standard input.
 pub fn read_signal(path: &Path, opts: &ReadOptions) -> Result<Loaded, SignalError> {
+    if path.as_os_str() == "-" {
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin(), &mut text)
+            .map_err(|e| SignalError::Read { file: "standard input".into(), reason: e.to_string() })?;
+        return read_signal_text(&text, "standard input", opts);
+    }
     let name = path.display().to_string();
     let mut probe = String::new();
     {
@@ -120,21 +167,31 @@ pub fn read_signal(path: &Path, opts: &ReadOptions) -> Result<Loaded, SignalErro
         }
     }
     if probe.trim_start().starts_with('{') {
-        read_json(path, &name)
+        let f = File::open(path).map_err(|e| SignalError::Read { file: name.clone(), reason: e.to_string() })?;
+        read_json(BufReader::new(f), &name)
     } else {
-        read_text(path, &name, opts)
+        read_text(Source::File(path), &name, opts)
     }
 }
 
-fn read_json(path: &Path, name: &str) -> Result<Loaded, SignalError> {
+/// Read a signal from text in memory (what `read_signal` does with standard input); `name` names
+/// it in errors.
+pub fn read_signal_text(text: &str, name: &str, opts: &ReadOptions) -> Result<Loaded, SignalError> {
+    if text.trim_start().starts_with('{') {
+        read_json(text.as_bytes(), name)
+    } else {
+        read_text(Source::Text(text), name, opts)
+    }
+}
+
+fn read_json<R: std::io::Read>(reader: R, name: &str) -> Result<Loaded, SignalError> {
     #[derive(Deserialize)]
     #[serde(deny_unknown_fields)]
     struct J {
         t: Vec<f64>,
         f: Vec<f64>,
     }
-    let f = File::open(path).map_err(|e| SignalError::Read { file: name.into(), reason: e.to_string() })?;
-    let j: J = serde_json::from_reader(BufReader::new(f)).map_err(|e| SignalError::Format {
+    let j: J = serde_json::from_reader(reader).map_err(|e| SignalError::Format {
         file: name.into(),
         reason: format!("{e}; expected {{\"t\": [numbers], \"f\": [numbers]}}"),
     })?;
@@ -146,7 +203,7 @@ fn read_json(path: &Path, name: &str) -> Result<Loaded, SignalError> {
     }
     let signal = ShearSignal::from_pairs(&j.t, &j.f, name)?;
     let resampled = signal.len() != j.t.len() || !is_uniform(&j.t);
-    Ok(Loaded { signal, rows: j.t.len(), missing_filled: 0, resampled })
+    Ok(Loaded { signal, format: None, rows: j.t.len(), missing_filled: 0, resampled })
 }
 
 fn is_uniform(t: &[f64]) -> bool {
@@ -160,11 +217,14 @@ struct Layout {
     time: usize,
     force: usize,
     sep: Sep,
+    decimal_comma: bool,
+    format: TextFormat,
 }
 
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq)]
 enum Sep {
     Comma,
+    Semicolon,
     Tab,
     Space,
 }
@@ -172,28 +232,54 @@ enum Sep {
 fn split(line: &str, sep: Sep) -> Vec<&str> {
     match sep {
         Sep::Comma => line.split(',').map(str::trim).collect(),
+        Sep::Semicolon => line.split(';').map(str::trim).collect(),
         Sep::Tab => line.split('\t').map(str::trim).collect(),
         Sep::Space => line.split_whitespace().collect(),
     }
 }
 
-fn lines(path: &Path, name: &str) -> Result<impl Iterator<Item = (usize, Result<String, SignalError>)>, SignalError> {
-    let f = File::open(path).map_err(|e| SignalError::Read { file: name.into(), reason: e.to_string() })?;
-    let name = name.to_string();
-    Ok(BufReader::new(f).lines().enumerate().map(move |(k, l)| {
-        (k + 1, l.map_err(|e| SignalError::Read { file: name.clone(), reason: format!("line {}: {e}", k + 1) }))
-    }))
+/// A number, with a decimal comma (`-0,25e3`) read as a point when the file writes them so.
+fn number(s: &str, decimal_comma: bool) -> Option<f64> {
+    if decimal_comma && s.matches(',').count() == 1 && !s.contains('.') {
+        return s.replace(',', ".").parse().ok();
+    }
+    s.parse().ok()
 }
 
-fn layout(path: &Path, name: &str, opts: &ReadOptions) -> Result<Layout, SignalError> {
+/// Whether a field is written with a decimal comma: digits, one comma, digits (and an exponent).
+fn has_decimal_comma(s: &str) -> bool {
+    let Some((a, b)) = s.split_once(',') else { return false };
+    let a = a.strip_prefix(['-', '+']).unwrap_or(a);
+    !a.is_empty() && a.chars().all(|c| c.is_ascii_digit()) && !b.is_empty() && format!("0.{b}").parse::<f64>().is_ok()
+}
+
+type Lines<'a> = Box<dyn Iterator<Item = (usize, Result<String, SignalError>)> + 'a>;
+
+fn lines<'a>(src: Source<'a>, name: &str) -> Result<Lines<'a>, SignalError> {
+    match src {
+        Source::File(path) => {
+            let f = File::open(path).map_err(|e| SignalError::Read { file: name.into(), reason: e.to_string() })?;
+            let name = name.to_string();
+            Ok(Box::new(BufReader::new(f).lines().enumerate().map(move |(k, l)| {
+                (k + 1, l.map_err(|e| SignalError::Read { file: name.clone(), reason: format!("line {}: {e}", k + 1) }))
+            })))
+        }
+        Source::Text(t) => Ok(Box::new(t.lines().enumerate().map(|(k, l)| (k + 1, Ok(l.to_string()))))),
+    }
+}
+
+fn layout(src: Source, name: &str, opts: &ReadOptions) -> Result<Layout, SignalError> {
     let mut header: Option<Vec<String>> = None;
-    for (no, line) in lines(path, name)? {
+    for (no, line) in lines(src, name)? {
         let line = line?;
         let l = line.trim();
         if l.is_empty() || l.starts_with('#') {
             continue;
         }
-        let sep = if l.contains(',') {
+        // `;` first: a `;`-separated file may hold decimal commas.
+        let sep = if l.contains(';') {
+            Sep::Semicolon
+        } else if l.contains(',') {
             Sep::Comma
         } else if l.contains('\t') {
             Sep::Tab
@@ -201,7 +287,8 @@ fn layout(path: &Path, name: &str, opts: &ReadOptions) -> Result<Layout, SignalE
             Sep::Space
         };
         let fields = split(l, sep);
-        let numeric: Vec<bool> = fields.iter().map(|s| s.parse::<f64>().is_ok()).collect();
+        let decimal_comma = sep != Sep::Comma && fields.iter().any(|f| has_decimal_comma(f));
+        let numeric: Vec<bool> = fields.iter().map(|s| number(s, decimal_comma).is_some()).collect();
         if !numeric.iter().any(|&b| b) {
             // The header (the first text line); later text-only lines are rulers like "-----".
             if header.is_none() {
@@ -248,22 +335,47 @@ fn layout(path: &Path, name: &str, opts: &ReadOptions) -> Result<Layout, SignalE
             }
         };
         // Defaults: our own signal.csv reads t_s and f_res_dyn; anything else the first two
-        // numeric columns.
+        // numeric columns, leaving out a pandas index (a first column with an empty or
+        // `Unnamed: 0` header holding an integer).
         let ours = header.as_ref().map(|h| (h.iter().position(|x| x == "t_s"), h.iter().position(|x| x == "f_res_dyn")));
-        let numeric_cols: Vec<usize> = (0..ncol).filter(|&k| numeric[k]).collect();
+        let index_column = header.as_ref().is_some_and(|h| {
+            h.len() == ncol && (h[0].is_empty() || h[0] == "Unnamed: 0") && fields[0].parse::<i64>().is_ok()
+        });
+        let numeric_cols: Vec<usize> = (usize::from(index_column)..ncol).filter(|&k| numeric[k]).collect();
         let (dt_default, df_default) = match ours {
             Some((Some(a), Some(b))) => (Some(a), Some(b)),
             _ => (numeric_cols.first().copied(), numeric_cols.get(1).copied()),
         };
         let time = pick(&opts.time_col, dt_default, "time")?;
         let force = pick(&opts.force_col, df_default, "force (a single column is not a signal: it needs time and force)")?;
-        return Ok(Layout { time, force, sep });
+        let used = |k: usize| UsedColumn {
+            index: k + 1,
+            name: header.as_ref().and_then(|h| h.get(k)).filter(|n| !n.is_empty()).cloned(),
+        };
+        let format = TextFormat {
+            time: used(time),
+            force: used(force),
+            separator: match sep {
+                Sep::Comma => "comma",
+                Sep::Semicolon => "semicolon",
+                Sep::Tab => "tab",
+                Sep::Space => "whitespace",
+            },
+            decimal_comma,
+            index_column_skipped: index_column && time != 0 && force != 0,
+        };
+        return Ok(Layout { time, force, sep, decimal_comma, format });
     }
-    Err(SignalError::Empty { file: name.into(), reason: "no numeric rows".into() })
+    Err(SignalError::Empty {
+        file: name.into(),
+        reason: "no numeric rows (read: numbers separated by commas, semicolons, tabs or spaces, a decimal point \
+                 or, with semicolons, tabs or spaces, a decimal comma; `#` starts a comment)"
+            .into(),
+    })
 }
 
-fn read_text(path: &Path, name: &str, opts: &ReadOptions) -> Result<Loaded, SignalError> {
-    let lay = layout(path, name, opts)?;
+fn read_text(src: Source, name: &str, opts: &ReadOptions) -> Result<Loaded, SignalError> {
+    let lay = layout(src, name, opts)?;
     let parse_row = |no: usize, line: &str| -> Result<Option<(f64, f64)>, SignalError> {
         let l = line.trim();
         if l.is_empty() || l.starts_with('#') {
@@ -276,20 +388,20 @@ fn read_text(path: &Path, name: &str, opts: &ReadOptions) -> Result<Loaded, Sign
                     file: name.into(),
                     reason: format!("line {no}: {} field(s), column {} missing", fields.len(), k + 1),
                 }),
-                Some(s) => Ok(s.parse::<f64>().ok()),
+                Some(s) => Ok(number(s, lay.decimal_comma)),
             }
         };
         match (get(lay.time)?, get(lay.force)?) {
             (Some(t), Some(f)) => Ok(Some((t, f))),
             // A non-numeric line (the header) is skipped; a NaN text parses as NaN and is caught.
-            _ if fields.iter().all(|s| s.parse::<f64>().is_err()) => Ok(None),
+            _ if fields.iter().all(|s| number(s, lay.decimal_comma).is_none()) => Ok(None),
             _ => Err(SignalError::Format { file: name.into(), reason: format!("line {no}: not a number: {l}") }),
         }
     };
     // Pass 1: check every row, find the time range and spacing.
     let mut acc = Accumulator::new(name);
     let mut missing = 0;
-    for (no, line) in lines(path, name)? {
+    for (no, line) in lines(src, name)? {
         if let Some((t, f)) = parse_row(no, &line?)? {
             if opts.interpolate_nan && f.is_nan() && t.is_finite() {
                 missing += 1;
@@ -308,7 +420,7 @@ fn read_text(path: &Path, name: &str, opts: &ReadOptions) -> Result<Loaded, Sign
     // averages the samples inside it, and empty cells are filled by linear interpolation.
     let mut sum = vec![0.0; n];
     let mut cnt = vec![0u32; n];
-    for (no, line) in lines(path, name)? {
+    for (no, line) in lines(src, name)? {
         if let Some((t, f)) = parse_row(no, &line?)? {
             if f.is_nan() {
                 continue; // missing: interpolated below (pass 1 refused it unless asked)
@@ -329,7 +441,13 @@ fn read_text(path: &Path, name: &str, opts: &ReadOptions) -> Result<Loaded, Sign
         values[last + 1..].iter_mut().for_each(|v| *v = v1);
     }
     fill_gaps(&mut values);
-    Ok(Loaded { signal: ShearSignal { t0, dt, values }, rows: acc.n, missing_filled: missing, resampled: !acc.uniform })
+    Ok(Loaded {
+        signal: ShearSignal { t0, dt, values },
+        format: Some(lay.format),
+        rows: acc.n,
+        missing_filled: missing,
+        resampled: !acc.uniform,
+    })
 }
 
 fn fill_gaps(v: &mut [f64]) {

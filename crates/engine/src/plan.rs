@@ -11,6 +11,10 @@ use crate::scene::{LawKind, Scene, Stiffness};
 /// reference machine kind (2-vCPU AMD EPYC VM) with `slipmap run --preset anchor`; see README.
 pub const REFERENCE_THROUGHPUT: f64 = 2.0e7;
 
+/// The most steps a plan may take (2⁵³, the largest count an f64 holds exactly): a plan beyond it
+/// cannot even be counted in the step counter, and would take millions of years, so it is refused.
+pub const MAX_STEPS: u64 = 1 << 53;
+
 /// Everything the pre-flight computes, printed by `slipmap preflight`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Preflight {
@@ -169,13 +173,28 @@ pub fn preflight(scene: &Scene, steps: Option<u64>) -> Preflight {
 
     let p = &scene.packing;
     let prepare_time = p.settle_s + 2.0 * p.relax_s + p.cover_settle_s;
-    let prepare_steps = (prepare_time / dt_contact).round() as u64;
-    let shear_steps = steps.unwrap_or_else(|| (scene.run.duration_s / dt).round() as u64);
+    // Counted in f64 first: a tiny dt (K_c = 1e300 gives a spring period of 1e-150 s) must not
+    // wrap or saturate the u64 counters into a plausible-looking cost.
+    let prepare_steps_f = (prepare_time / dt_contact).round();
+    let shear_steps_f = steps.map_or_else(|| (scene.run.duration_s / dt).round(), |n| n as f64);
+    let prepare_steps = prepare_steps_f.min(MAX_STEPS as f64) as u64;
+    let shear_steps = steps.unwrap_or(shear_steps_f.min(MAX_STEPS as f64) as u64);
     let sample_every = sample_every(scene, dt);
     let disks = scene.cell.mobile_disks + cover_disks(scene) + scene.cell.disks_per_row;
-    let estimated_wall_s = disks as f64 * (prepare_steps + shear_steps) as f64 / REFERENCE_THROUGHPUT;
+    let estimated_wall_s = disks as f64 * (prepare_steps_f + shear_steps_f) / REFERENCE_THROUGHPUT;
+    let too_many = (prepare_steps_f.max(shear_steps_f) > MAX_STEPS as f64).then(|| Refusal {
+        reason: format!(
+            "the plan needs {prepare_steps_f:.3e} preparation and {shear_steps_f:.3e} shear steps of dt = {dt:.3e} s, \
+             more than 2^53 = {MAX_STEPS}; estimated cost {estimated_wall_s:.3e} s ({:.3e} years) on one core",
+            estimated_wall_s / (365.25 * 86400.0)
+        ),
+        fix: "dt is the smaller of t_c / numerics.dt_fraction and the cover-spring period 2π√(M_c/K_c) / \
+              numerics.spring_steps_per_period: lower drive.kc_g_s2 (or use \"inf\" for a rigid drive), or \
+              shorten run.duration_s"
+            .into(),
+    });
 
-    let refusal = (overlap_hex > limit).then(|| Refusal {
+    let refusal = too_many.or_else(|| (overlap_hex > limit).then(|| Refusal {
         reason: format!(
             "estimated static overlap {:.2} d (hexagonal packing; {:.2} d in a vertical column) exceeds \
              the paper's bound of d/4: column load {:.4} dyn at g = {} cm/s² on k_n = {:.1} g/s²{}; \
@@ -194,7 +213,7 @@ pub fn preflight(scene: &Scene, steps: Option<u64>) -> Preflight {
             g * limit / overlap_hex,
             (overlap_hex / limit).ceil(),
         ),
-    });
+    }));
     Preflight {
         kn_g_s2: kn,
         damping_ratio: zeta,
@@ -255,11 +274,20 @@ impl Preflight {
         }
         line("static overlap, column", format!("{:.4} d", self.overlap_column_d));
         line("static overlap, hexagonal", format!("{:.4} d (limit {} d)", self.overlap_hexagonal_d, self.overlap_limit_d));
-        line("preparation steps", self.prepare_steps.to_string());
-        line("shear steps", self.shear_steps.to_string());
+        let count = |n: u64| if n >= MAX_STEPS { format!("more than 2^53 = {MAX_STEPS}") } else { n.to_string() };
+        line("preparation steps", count(self.prepare_steps));
+        line("shear steps", count(self.shear_steps));
         line("steps per signal row", self.sample_every.to_string());
         line("disks", self.disks.to_string());
-        line("estimated wall time (1 core)", format!("{:.1} s", self.estimated_wall_s));
+        let w = self.estimated_wall_s;
+        let long = match w {
+            w if w >= 365.25 * 86400.0 => format!(" ({:.3e} years)", w / (365.25 * 86400.0)),
+            w if w >= 86400.0 => format!(" ({:.1} days)", w / 86400.0),
+            w if w >= 3600.0 => format!(" ({:.1} h)", w / 3600.0),
+            _ => String::new(),
+        };
+        let secs = if w >= 1e7 { format!("{w:.3e}") } else { format!("{w:.1}") };
+        line("estimated wall time (1 core)", format!("{secs} s{long}"));
         match &self.refusal {
             Some(r) => s.push_str(&format!("REFUSED: {}\n  fix: {}\n", r.reason, r.fix)),
             None => s.push_str("  verdict                            accepted\n"),

@@ -15,7 +15,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{anyhow, Context};
+use anyhow::anyhow;
 use clap::Args;
 use plotters::prelude::*;
 use rayon::prelude::*;
@@ -37,7 +37,7 @@ pub struct AccuracyArgs {
     #[arg(long, value_name = "S", default_value_t = 8.0)]
     pub duration: f64,
     /// Runs in parallel.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = crate::at_least_one)]
     pub jobs: usize,
 }
 
@@ -205,7 +205,7 @@ pub fn run(a: AccuracyArgs) -> Result<(), Failure> {
     if !(a.duration.is_finite() && a.duration > 0.0) || a.seeds == 0 {
         return Err(crate::input_error(anyhow!("--duration must be > 0 s and --seeds ≥ 1")));
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let _lock = crate::lock::lock_folder(&a.out)?;
     // Every distinct scene runs once (the knobs' defaults coincide); the length knob reuses the
     // default run's prefixes.
     let mut keys = Vec::new();

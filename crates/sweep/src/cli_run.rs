@@ -7,9 +7,9 @@ use std::time::Instant;
 
 use anyhow::{anyhow, Context};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressState, ProgressStyle};
 use serde::Serialize;
-use slipmap_engine::scene::{LawKind, Protocol};
+use slipmap_engine::scene::{LawKind, Protocol, PRESETS};
 use slipmap_engine::{
     engine_from_packing, packing_key, prepare, shear_observed, CsvSink, Flow, Packing, Plan, Sample, Scene, Sink,
     Stiffness, Tee, ENGINE_VERSION,
@@ -22,7 +22,9 @@ use crate::{input_error, Failure};
 pub struct RunArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
-    /// Output folder: signal.csv and run.json are written there.
+    /// Output folder: signal.csv and run.json are written there (created if missing). The files a
+    /// previous run left there (signal.csv, run.json, frames.xyz, snapshot.png, a .partial
+    /// signal) are removed first, so none can be mistaken for this run's.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
     /// Reuse prepared packings from this folder (keyed by the scene without its drive).
@@ -31,9 +33,11 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// Write DIR/frames.xyz (extended XYZ, opens in OVITO) every N steps.
+    /// Write DIR/frames.xyz (extended XYZ, opens in OVITO) every N steps: each disk's position,
+    /// velocity, radius, angular velocity, force (dyn), torque (dyn cm) and contact count.
     #[arg(long, value_name = "N")]
     pub dump_every: Option<u64>,
+
     /// Write DIR/snapshot.png: the cell at the end of the run with its force chains.
     #[arg(long)]
     pub snapshot: bool,
@@ -54,6 +58,23 @@ pub struct PresetArgs {
     pub name: String,
 }
 
+/// A plan estimated above this (s on one core) is run, but with a warning naming its cost.
+pub const COST_WARNING_S: f64 = 86400.0;
+
+/// Warn (on stderr) when a plan's estimated cost is above a day.
+pub fn warn_cost(what: &str, estimated_wall_s: f64) {
+    if estimated_wall_s > COST_WARNING_S {
+        eprintln!(
+            "warning: {what} is estimated at {:.0} s ({:.1} days) on one core, more than a day",
+            estimated_wall_s,
+            estimated_wall_s / 86400.0
+        );
+    }
+}
+
+/// What `run` writes into its folder; a rerun removes them all first.
+const RUN_PRODUCTS: [&str; 5] = ["signal.csv", "signal.csv.partial", "run.json", "frames.xyz", "snapshot.png"];
+
 #[derive(Args, Debug)]
 pub struct ExportArgs {
     #[command(flatten)]
@@ -67,6 +88,8 @@ pub struct ExportArgs {
 #[derive(Serialize)]
 struct RunRecord<'a> {
     status: &'a str,
+    /// Who made this and how (as LAMMPS' log): command line, start time, version, commit, CPU.
+    provenance: &'a crate::provenance::Provenance,
     error: Option<String>,
     engine_version: &'a str,
     seed: u64,
@@ -86,33 +109,48 @@ struct RunRecord<'a> {
 }
 
 pub fn run(a: RunArgs) -> Result<(), Failure> {
+    let provenance = crate::provenance::Provenance::now();
     let scene = a.scene.scene()?;
     let plan = Plan::new(&scene, a.scene.steps).map_err(input_error)?;
-    fs::create_dir_all(&a.out).with_context(|| format!("cannot create {}", a.out.display()))?;
+    if a.dump_every == Some(0) {
+        return Err(input_error(anyhow!("--dump-every 0: expected a number of steps >= 1")));
+    }
+    // Where the output goes is checked before anything runs: a bad place is bad input (exit 2).
+    let place = |e: std::io::Error, what: &Path| input_error(anyhow!("--out {}: cannot write {}: {e}", a.out.display(), what.display()));
+    let _lock = crate::lock::lock_folder(&a.out)?;
     let signal_path = a.out.join("signal.csv");
     let partial = a.out.join("signal.csv.partial");
     let run_json = a.out.join("run.json");
     // A previous run's files must not be mistaken for this one's.
-    for p in [&signal_path, &run_json] {
+    let mut removed = Vec::new();
+    for name in RUN_PRODUCTS {
+        let p = a.out.join(name);
         if p.exists() {
-            fs::remove_file(p).with_context(|| format!("cannot remove {}", p.display()))?;
+            fs::remove_file(&p).map_err(|e| place(e, &p))?;
+            removed.push(name);
         }
     }
+    if !removed.is_empty() && !a.quiet {
+        eprintln!("{}: removed the previous run's {}", a.out.display(), removed.join(", "));
+    }
+    let file = fs::File::create(&partial).map_err(|e| place(e, &partial))?;
+    warn_cost("this run", plan.preflight.estimated_wall_s);
+    let show = !a.quiet && std::io::stderr().is_terminal();
 
     let t0 = Instant::now();
+    let preparing = Progress::preparing(show, &plan);
     let (packing, from_cache) = packing_for(&plan, a.packing_cache.as_deref())?;
+    preparing.finish_and_clear();
     let prepare_wall = t0.elapsed().as_secs_f64();
 
-    let file = fs::File::create(&partial).with_context(|| format!("cannot write {}", partial.display()))?;
     let mut csv = CsvSink::new(BufWriter::new(file));
-    let show = !a.quiet && std::io::stderr().is_terminal();
     let mut progress = Progress::new(show, plan.preflight.shear_steps, plan.preflight.dt_s);
     let mut engine = engine_from_packing(&plan, &packing)?;
-    let mut frames = match a.dump_every {
-        Some(0) => return Err(input_error(anyhow!("--dump-every 0: expected a number of steps >= 1"))),
-        Some(_) => Some(BufWriter::new(fs::File::create(a.out.join("frames.xyz"))?)),
-        None => None,
+    let create = |name: &str| -> Result<BufWriter<fs::File>, Failure> {
+        let p = a.out.join(name);
+        Ok(BufWriter::new(fs::File::create(&p).map_err(|e| place(e, &p))?))
     };
+    let mut frames = a.dump_every.map(|_| create("frames.xyz")).transpose()?;
     let mut frame_error = None;
     let mut observer = |e: &slipmap_engine::Engine| {
         if let Some(f) = frames.as_mut() {
@@ -146,6 +184,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     };
     let record = RunRecord {
         status,
+        provenance: &provenance,
         error,
         engine_version: ENGINE_VERSION,
         seed: scene.packing.seed,
@@ -206,24 +245,42 @@ fn packing_for(plan: &Plan, cache: Option<&Path>) -> Result<(Packing, bool), Fai
     Ok((prepare(plan)?, false))
 }
 
-/// Progress bar on stderr: simulated time, steps/s, ETA.
+/// Progress bar on stderr: simulated time, steps, steps/s, ETA.
 struct Progress {
     bar: ProgressBar,
 }
 
 impl Progress {
+    /// A spinner while the packing is prepared (the engine reports nothing until it is done): the
+    /// preparation's steps, its estimated cost and the time spent so far.
+    fn preparing(show: bool, plan: &Plan) -> ProgressBar {
+        if !show {
+            return ProgressBar::hidden();
+        }
+        let pf = &plan.preflight;
+        let est = pf.disks as f64 * pf.prepare_steps as f64 / slipmap_engine::plan::REFERENCE_THROUGHPUT;
+        let bar = ProgressBar::new_spinner();
+        bar.set_style(ProgressStyle::with_template("{spinner} {msg}, {elapsed} so far").expect("valid template"));
+        bar.set_message(format!("preparing the packing: {} steps, est. {est:.0} s", pf.prepare_steps));
+        bar.enable_steady_tick(std::time::Duration::from_millis(200));
+        bar
+    }
+
+    /// The shear's bar, made when the shear starts so that its rate and ETA count shear steps only.
     fn new(show: bool, steps: u64, dt: f64) -> Progress {
         let bar = if show { ProgressBar::new(steps) } else { ProgressBar::hidden() };
         bar.set_style(
-            ProgressStyle::with_template("{bar:40} {msg} | {per_sec} | ETA {eta}")
+            ProgressStyle::with_template("{bar:40} {msg} | {human_pos}/{human_len} steps | {rate} | ETA {eta}")
                 .expect("valid template")
+                .with_key("rate", |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = write!(w, "{:.0} steps/s", s.per_sec());
+                })
                 .progress_chars("=> "),
         );
         bar.set_message(format!("t = 0 / {:.2} s", steps as f64 * dt));
         Progress { bar }
     }
 }
-
 impl Sink for Progress {
     fn record(&mut self, s: &Sample) -> std::io::Result<Flow> {
         if s.step % 2000 < 50 {
@@ -245,15 +302,67 @@ pub fn preflight(a: PreflightArgs) -> Result<(), Failure> {
     }
     match pf.refusal {
         Some(r) => Err(input_error(r)),
-        None => Ok(()),
+        None => {
+            warn_cost("this plan", pf.estimated_wall_s);
+            Ok(())
+        }
     }
 }
 
 pub fn preset(a: PresetArgs) -> Result<(), Failure> {
     let scene = Scene::preset(&a.name).map_err(input_error)?;
-    println!("# slipmap scene: the `{}` preset, every key resolved (units in the key names).", a.name);
-    print!("{}", scene.to_toml());
+    print!("{}", commented_preset(&a.name, &scene));
     Ok(())
+}
+
+/// The reference scene file (`presets/paper.toml`: every key with its unit and meaning) with the
+/// values of preset `name`; a key where it differs from `paper` says so. Complete: it parses back
+/// to the same scene.
+fn commented_preset(name: &str, scene: &Scene) -> String {
+    let text = |n: &str| PRESETS.iter().find(|(p, _)| *p == n).map(|(_, t)| *t).unwrap_or("");
+    let resolved = toml::Value::try_from(scene).expect("a scene always serialises");
+    let mut out = format!(
+        "# slipmap scene: the `{name}` preset, every key resolved (`slipmap preset {name}`).\n\
+         # Save it, edit it and run it with `slipmap run --scene FILE`.\n"
+    );
+    if name != "paper" {
+        out += "#\n";
+        for line in text(name).lines().take_while(|l| l.starts_with('#')) {
+            out += line;
+            out += "\n";
+        }
+    }
+    out += "#\n";
+    let mut section: Vec<String> = Vec::new();
+    for line in text("paper").lines() {
+        let body = line.split('#').next().unwrap_or("").trim();
+        if let Some(head) = body.strip_prefix('[').and_then(|b| b.strip_suffix(']')) {
+            section = head.split('.').map(String::from).collect();
+        } else if let Some((key, value)) = body.split_once('=') {
+            let key = key.trim();
+            let here = section.iter().chain(std::iter::once(&key.to_string())).try_fold(&resolved, |v, k| v.get(k.as_str()));
+            let reference: Option<toml::Value> =
+                format!("x = {}", value.trim()).parse::<toml::Table>().ok().and_then(|mut t| t.remove("x"));
+            if let (Some(here), Some(reference)) = (here, reference) {
+                let num = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+                let same = match (num(here), num(&reference)) {
+                    (Some(a), Some(b)) => a == b,
+                    _ => *here == reference,
+                };
+                if !same {
+                    // Keep the comment in its column: pad the new value to the old value's width.
+                    let (before, comment) = line.split_once('#').unwrap_or((line, ""));
+                    let width = before.len().saturating_sub(key.len() + 3);
+                    let v = here.to_string();
+                    out += &format!("{key} = {v:<width$}#{comment} [`{name}`; paper: {}]\n", value.trim());
+                    continue;
+                }
+            }
+        }
+        out += line;
+        out += "\n";
+    }
+    out
 }
 
 /// The LAMMPS twin, kept in the repository; `export-lammps` sets its variables from a scene.
@@ -261,7 +370,12 @@ const SHEARCELL_IN: &str = include_str!("../../../scripts/lammps/shearcell.in");
 
 pub fn export_lammps(a: ExportArgs) -> Result<(), Failure> {
     let s = a.scene.scene()?;
-    let bad = |what: &str| input_error(anyhow!("export-lammps: {what} has no counterpart in the LAMMPS twin"));
+    let bad = |what: &str| {
+        input_error(anyhow!(
+            "export-lammps: {what} has no counterpart in the LAMMPS twin; `--preset anchor` is the twin's cell \
+             number for number (hooke law, no blades, no cohesion; add --kc, --rate, --duration)"
+        ))
+    };
     if s.cover.blades {
         return Err(bad("cover.blades = true"));
     }
@@ -328,4 +442,25 @@ pub fn export_lammps(a: ExportArgs) -> Result<(), Failure> {
     fs::write(&a.out, out).with_context(|| format!("cannot write {}", a.out.display()))?;
     eprintln!("wrote {}", a.out.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_prints_as_a_commented_file_that_reads_back_to_itself() {
+        for (name, _) in PRESETS {
+            let scene = Scene::preset(name).unwrap();
+            let text = commented_preset(name, &scene);
+            let back = Scene::from_toml_str(&text, "printed preset").unwrap();
+            assert_eq!(back, scene, "{name}:\n{text}");
+            // Units and meanings travel with it: the reference file's comments are all there.
+            assert!(text.contains("# g/s^2; cover spring stiffness K_c"), "{name}");
+            assert!(text.lines().filter(|l| l.contains('=') && !l.starts_with('#')).all(|l| l.contains('#')), "{name}:\n{text}");
+        }
+        let anchor = commented_preset("anchor", &Scene::preset("anchor").unwrap());
+        assert!(anchor.contains("law = \"hooke\""), "{anchor}");
+        assert!(anchor.contains("[`anchor`; paper: \"paper\"]"), "{anchor}");
+    }
 }

@@ -59,8 +59,8 @@ pub struct SweepArgs {
     /// Output folder: cells/, packings/, diagram.json.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Cells run in parallel (threads).
-    #[arg(long, default_value_t = 2)]
+    /// Cells run in parallel (threads), >= 1.
+    #[arg(long, default_value_t = 2, value_parser = crate::at_least_one)]
     pub jobs: usize,
     /// Run only shard K of N (K from 0 to N-1): every N-th cell, starting at K.
     #[arg(long, value_name = "K/N")]
@@ -82,6 +82,13 @@ pub fn load_plan(sweep: &str, grid: &GridArgs) -> Result<SweepPlan, Failure> {
     let (file, origin) = match BUILTIN.iter().find(|(n, _)| *n == sweep) {
         Some((n, text)) if !Path::new(sweep).exists() => {
             (SweepFile::from_str(text, &format!("built-in sweep {n}")).map_err(input_error)?, format!("built-in sweep {n}"))
+        }
+        _ if !Path::new(sweep).exists() => {
+            let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
+            return Err(input_error(anyhow!(
+                "{sweep}: no such sweep file, and not a built-in sweep; built-in: {}",
+                names.join(", ")
+            )));
         }
         _ => (SweepFile::from_path(Path::new(sweep)).map_err(input_error)?, sweep.to_string()),
     };
@@ -108,6 +115,9 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         println!("estimated {:.0} core-seconds before early stopping ({:.0} s on {} job(s)); packings are shared, so fewer preparations run", total, total / a.jobs.max(1) as f64, a.jobs);
         return Ok(());
     }
+    let estimate: f64 = cells.iter().map(|c| slipmap_engine::preflight(&c.scene, None).estimated_wall_s).sum();
+    crate::cli_run::warn_cost("this sweep (before early stopping)", estimate);
+    let _lock = crate::lock::lock_folder(&a.out)?;
     let t = Instant::now();
     runner::claim(&layout, &plan).map_err(input_error)?;
     let records = runner::run_cells(&plan, &cells, &layout, a.jobs, a.quiet)?;
@@ -176,7 +186,20 @@ pub struct MergeArgs {
     pub plot: bool,
 }
 
+/// A merge that fails leaves nothing behind: every shard is checked before anything is written,
+/// and an output folder the merge created is removed again if it still fails.
 pub fn merge(a: MergeArgs) -> Result<(), Failure> {
+    let existed = a.out.exists();
+    let lock = crate::lock::lock_folder(&a.out)?;
+    let result = merge_into(&a);
+    drop(lock);
+    if result.is_err() && !existed {
+        let _ = fs::remove_dir_all(&a.out);
+    }
+    result
+}
+
+fn merge_into(a: &MergeArgs) -> Result<(), Failure> {
     // The cell list: from the sweep file when given, else from the shards' plan.json (all equal).
     let (head, order, kd) = match &a.sweep {
         Some(sw) => {
@@ -219,32 +242,33 @@ pub fn merge(a: MergeArgs) -> Result<(), Failure> {
         }
     };
     let layout = Layout { dir: a.out.clone() };
-    runner::claim_name(&layout, &head.sweep, &head.title).map_err(input_error)?;
-    for shard in &a.shards {
-        let sl = Layout { dir: shard.clone() };
-        let Ok(rd) = fs::read_dir(sl.cells()) else {
+    // Where each cell of the plan is: already in the output folder, or in a shard.
+    let mut sources: Vec<(String, Option<usize>)> = Vec::new();
+    let shards: Vec<Layout> = a.shards.iter().map(|d| Layout { dir: d.clone() }).collect();
+    for (shard, sl) in a.shards.iter().zip(&shards) {
+        if !sl.cells().is_dir() {
             return Err(input_error(anyhow!("{}: no cells/ folder: not a sweep output", shard.display())));
-        };
-        for e in rd.flatten() {
-            let name = e.file_name().to_string_lossy().to_string();
-            if let Some(hash) = name.strip_suffix(".json") {
-                if runner::load_cell(&sl, hash).is_some() && layout.dir != sl.dir {
-                    fs::copy(sl.cell_csv(hash), layout.cell_csv(hash))?;
-                    fs::copy(sl.cell_json(hash), layout.cell_json(hash))?;
-                }
-            }
         }
     }
-    let mut records: Vec<CellRecord> = Vec::new();
     let mut missing = 0;
     for h in &order {
-        match runner::load_cell(&layout, h) {
-            Some(r) => records.push(r),
+        match shards.iter().position(|sl| sl.dir != layout.dir && runner::load_cell(sl, h).is_some()) {
+            Some(k) => sources.push((h.clone(), Some(k))),
+            None if runner::load_cell(&layout, h).is_some() => sources.push((h.clone(), None)),
             None => missing += 1,
         }
     }
     if missing > 0 {
         return Err(anyhow!("{missing} of {} cell(s) missing from the shards: run the missing shards, then merge again", order.len()).into());
+    }
+    runner::claim_name(&layout, &head.sweep, &head.title).map_err(input_error)?;
+    let mut records: Vec<CellRecord> = Vec::new();
+    for (h, from) in &sources {
+        if let Some(sl) = from.map(|k| &shards[k]) {
+            fs::copy(sl.cell_csv(h), layout.cell_csv(h))?;
+            fs::copy(sl.cell_json(h), layout.cell_json(h))?;
+        }
+        records.push(runner::load_cell(&layout, h).ok_or_else(|| anyhow!("{}: cell {h} unreadable after copying", layout.dir.display()))?);
     }
     let name = head.sweep.clone();
     let d = runner::diagram_from(head, &order, &records);
@@ -284,14 +308,17 @@ pub struct FiguresArgs {
     /// Where results/figN/ go.
     #[arg(long, default_value = "results")]
     pub out: PathBuf,
-    #[arg(long, default_value_t = 2)]
+    /// Cells run in parallel (threads), >= 1.
+    #[arg(long, default_value_t = 2, value_parser = crate::at_least_one)]
     pub jobs: usize,
+    /// No progress bars and no summary line.
     #[arg(long)]
     pub quiet: bool,
 }
 
 /// The four built-in sweeps, then figures 1–5 and the claims table.
 pub fn figures(a: FiguresArgs) -> Result<(), Failure> {
+    let _lock = crate::lock::lock_folder(&a.out)?;
     let t = Instant::now();
     let grid = GridArgs { fidelity: a.fidelity.clone(), kc: None, rates: None, seeds: None, signal: None };
     let mut diagrams = Vec::new();
@@ -301,6 +328,8 @@ pub fn figures(a: FiguresArgs) -> Result<(), Failure> {
         let t_fig = Instant::now();
         let plan = load_plan(fig, &grid)?;
         let dir = a.out.join(fig);
+        // Also locked on its own: a `sweep fig1 --out results/fig1` must not run into it.
+        let _fig_lock = crate::lock::lock_folder(&dir)?;
         let layout = Layout { dir: dir.clone() };
         let cells: Vec<_> = plan.cells.iter().collect();
         let records = runner::run_cells(&plan, &cells, &layout, a.jobs, a.quiet)?;
@@ -419,11 +448,11 @@ pub struct SlurmArgs {
     /// Where the merged diagram.json appears (shards go to DIR/shards/K).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Array tasks (shards).
-    #[arg(long, default_value_t = 4)]
+    /// Array tasks (shards), >= 1.
+    #[arg(long, default_value_t = 4, value_parser = crate::at_least_one)]
     pub tasks: usize,
-    /// CPUs (and --jobs) per task.
-    #[arg(long, default_value_t = 1)]
+    /// CPUs (and --jobs) per task, >= 1.
+    #[arg(long, default_value_t = 1, value_parser = crate::at_least_one)]
     pub cpus: usize,
     /// Only write the scripts.
     #[arg(long)]
@@ -434,9 +463,6 @@ pub struct SlurmArgs {
 
 pub fn slurm(a: SlurmArgs) -> Result<(), Failure> {
     let _ = load_plan(&a.sweep, &a.grid)?; // validate before writing anything
-    if a.tasks == 0 {
-        return Err(input_error(anyhow!("--tasks 0: expected at least 1 task")));
-    }
     fs::create_dir_all(&a.out)?;
     let out = fs::canonicalize(&a.out)?;
     let exe = std::env::current_exe()?;

@@ -8,15 +8,23 @@ use anyhow::Context;
 use plotters::prelude::*;
 use slipmap_engine::{DiskKind, Engine, World};
 
-/// Append one extended-XYZ frame: species (M mobile, C cover, B bottom), position, velocity,
-/// radius, angular velocity; the cell is periodic in x only.
+/// Append one extended-XYZ frame: species (M mobile, C cover, B bottom), position (cm), velocity
+/// (cm/s), radius (cm), angular velocity (rad/s), force (dyn: the contact forces at the frame's
+/// positions, plus gravity on mobile disks; the drive acts on the cover as a whole, not per disk),
+/// torque (dyn cm) and the number of disks it touches; the cell is periodic in x only. OVITO reads the columns by these names.
 pub fn write_xyz_frame<W: Write>(out: &mut W, e: &Engine) -> std::io::Result<()> {
     let w = &e.world;
     let ymax = w.y.iter().cloned().fold(0.0, f64::max) + 0.05;
+    let mut touching = vec![0u32; w.len()];
+    for (i, j, ..) in w.touching_pairs() {
+        touching[i] += 1;
+        touching[j] += 1;
+    }
     writeln!(out, "{}", w.len())?;
     writeln!(
         out,
-        "Lattice=\"{} 0 0 0 {} 0 0 0 0.02\" Origin=\"0 -0.02 -0.01\" Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:omega:R:1 Time={} Step={} pbc=\"T F F\"",
+        "Lattice=\"{} 0 0 0 {} 0 0 0 0.02\" Origin=\"0 -0.02 -0.01\" \
+         Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:omega:R:1:force:R:3:torque:R:1:contacts:I:1 Time={} Step={} pbc=\"T F F\"",
         w.length, ymax + 0.02, e.time(), e.step
     )?;
     for i in 0..w.len() {
@@ -25,7 +33,11 @@ pub fn write_xyz_frame<W: Write>(out: &mut W, e: &Engine) -> std::io::Result<()>
             DiskKind::Cover => "C",
             DiskKind::Bottom => "B",
         };
-        writeln!(out, "{s} {} {} 0 {} {} 0 {} {}", w.x[i], w.y[i], w.vx[i], w.vy[i], w.radius[i], w.omega[i])?;
+        writeln!(
+            out,
+            "{s} {} {} 0 {} {} 0 {} {} {} {} 0 {} {}",
+            w.x[i], w.y[i], w.vx[i], w.vy[i], w.radius[i], w.omega[i], w.fx[i], w.fy[i], w.torque[i], touching[i]
+        )?;
     }
     Ok(())
 }

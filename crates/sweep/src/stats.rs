@@ -65,12 +65,16 @@ fn read(a: &StatsArgs) -> anyhow::Result<Columns> {
     let (mut t, mut f, mut fy, mut y) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
-        if line.is_empty() || line.starts_with('#') || line.starts_with("t_s") {
+        if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let v: Vec<f64> = line
-            .split(|c: char| c == ',' || c.is_whitespace())
-            .filter(|s| !s.is_empty())
+        let fields: Vec<&str> = line.split(|c: char| c == ',' || c.is_whitespace()).filter(|s| !s.is_empty()).collect();
+        // As `classify` reads text: a line with no number in it is a header (or a ruler).
+        if fields.iter().all(|s| s.parse::<f64>().is_err()) {
+            continue;
+        }
+        let v: Vec<f64> = fields
+            .iter()
             .map(|s| s.parse::<f64>())
             .collect::<Result<_, _>>()
             .with_context(|| format!("{}: line {}: not numbers: {line}", a.file.display(), n + 1))?;

@@ -13,7 +13,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use anyhow::{anyhow, Context};
+use anyhow::anyhow;
 use clap::Args;
 use plotters::prelude::*;
 use serde::Serialize;
@@ -35,13 +35,14 @@ pub struct StoppingArgs {
     /// Expected stick-slip cycles of the long reference runs.
     #[arg(long, default_value_t = 30.0)]
     pub cycles: f64,
-    /// Bounds on the long runs' simulated shear time (s).
+    /// Lower bound on the long runs' simulated shear time (s).
     #[arg(long, value_name = "S", default_value_t = 24.0)]
     pub min_duration: f64,
+    /// Upper bound on the long runs' simulated shear time (s).
     #[arg(long, value_name = "S", default_value_t = 72.0)]
     pub max_duration: f64,
     /// Cells run in parallel.
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = crate::at_least_one)]
     pub jobs: usize,
 }
 
@@ -178,7 +179,7 @@ pub fn run(a: StoppingArgs) -> Result<(), Failure> {
             a.max_duration
         )));
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let _lock = crate::lock::lock_folder(&a.out)?;
     let runs = long_runs(&a)?;
     // The reference label and the cycles to stability, per run.
     let summaries: Vec<RunSummary> = runs

@@ -111,7 +111,17 @@ fn bad_input_gets_a_clear_error_and_exit_code_2() {
         (vec!["run", "--scene", "/nonexistent/x.toml", "--out", o_str], vec!["/nonexistent/x.toml"]),
         (vec!["run", "--kc", "0", "--out", o_str], vec!["drive.kc_g_s2", "> 0"]),
         (vec!["run", "--kc", "soft", "--out", o_str], vec!["--kc soft"]),
-        (vec!["run", "--rate", "-1", "--out", o_str], vec!["drive.rate_d_s", "-1"]),
+        (vec!["run", "--rate", "-1", "--out", o_str], vec!["--rate -1:", "drive.rate_d_s", "-1"]),
+        (vec!["run", "--duration", "-3", "--out", o_str], vec!["--duration -3:", "run.duration_s"]),
+        // Counts of workers must be >= 1 (0 would run nothing, or write --cpus-per-task=0).
+        (vec!["sweep", "fig1", "--jobs", "0", "--out", o_str], vec!["--jobs", ">= 1"]),
+        (vec!["figures", "--jobs", "0", "--out", o_str], vec!["--jobs", ">= 1"]),
+        (vec!["slurm", "fig1", "--cpus", "0", "--dry-run", "--out", o_str], vec!["--cpus", ">= 1"]),
+        (vec!["slurm", "fig1", "--tasks", "0", "--dry-run", "--out", o_str], vec!["--tasks", ">= 1"]),
+        (vec!["sweep", "nosuch", "--out", o_str], vec!["nosuch", "built-in: fig1, fig2, fig3, fig4, nightly"]),
+        (vec!["export-lammps", "--preset", "paper", "--out", o_str], vec!["no counterpart in the LAMMPS twin", "--preset anchor"]),
+        // K_c = 1e300 makes dt 1e-152 s: the step count is refused with its cost, not wrapped.
+        (vec!["preflight", "--kc", "1e300"], vec!["2.142e152 shear steps", "years", "lower drive.kc_g_s2"]),
         (vec!["run", "--set", "contact.friction=-0.2", "--out", o_str], vec!["contact.friction", ">= 0"]),
         (vec!["run", "--set", "cell.disk_mass_g=nan", "--out", o_str], vec!["cell.disk_mass_g", "NaN"]),
         (vec!["run", "--set", "nope.x=1", "--out", o_str], vec!["unknown field `nope`"]),
@@ -187,4 +197,192 @@ fn classify_prints_a_summary_a_documented_json_and_a_plot() {
     let o = slipmap(&["classify", empty.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("empty.csv"));
+}
+
+#[test]
+fn a_bad_output_place_is_bad_input_and_is_found_before_anything_runs() {
+    let dir = tmp("badout");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    for (out, needle) in [(file.clone(), "is a file"), (PathBuf::from("/proc/slipmap-no/x"), "/proc/slipmap-no/x")] {
+        let t = std::time::Instant::now();
+        let o = slipmap(&["run", "--out", out.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("--out") && stderr(&o).contains(needle), "{}", stderr(&o));
+        // The paper preset takes minutes to prepare: refusing in well under that means it was checked first.
+        assert!(t.elapsed().as_secs_f64() < 5.0);
+    }
+}
+
+#[test]
+fn preflight_counts_honestly_and_warns_above_a_day() {
+    let o = slipmap(&["preflight", "--kc", "1e300"]);
+    assert_eq!(o.status.code(), Some(2));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(!text.contains("18446744073709551615"), "{text}");
+    assert!(text.contains("more than 2^53"), "{text}");
+    // 1e6 s of shear of the paper cell: accepted, with a warning naming its cost.
+    let o = slipmap(&["preflight", "--duration", "1e6"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains("warning: this plan is estimated at") && stderr(&o).contains("days"), "{}", stderr(&o));
+    let o = slipmap(&["preflight"]);
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    // A rate of 0 is a relaxation run (the spring's far end at rest): accepted by `run`.
+    assert_eq!(slipmap(&["preflight", "--rate", "0"]).status.code(), Some(0));
+}
+
+#[test]
+fn help_shows_defaults_an_example_and_the_exit_codes() {
+    for cmd in ["run", "classify", "sweep", "merge", "plot", "figures", "diff", "slurm", "preflight", "preset", "export-lammps", "stats", "accuracy", "stopping"] {
+        let o = slipmap(&[cmd, "--help"]);
+        assert!(o.status.success());
+        let h = String::from_utf8_lossy(&o.stdout);
+        assert!(h.contains("Example:\n  slipmap "), "{cmd}: {h}");
+        assert!(h.contains("Exit codes: 0 success; 1 a run failed while stepping"), "{cmd}: {h}");
+    }
+    let h = String::from_utf8_lossy(&slipmap(&["run", "--help"]).stdout).into_owned();
+    for default in ["paper: 10]", "paper: 2]", "paper: 20]", "paper: 12345]", "paper: dense]", "[default: paper]"] {
+        assert!(h.contains(default), "run --help lacks {default:?}: {h}");
+    }
+    let h = String::from_utf8_lossy(&slipmap(&["figures", "--help"]).stdout).into_owned();
+    assert!(h.contains("Cells run in parallel (threads), >= 1") && h.contains("No progress bars and no summary line"), "{h}");
+    let h = String::from_utf8_lossy(&slipmap(&["stopping", "--help"]).stdout).into_owned();
+    assert!(h.contains("Upper bound on the long runs' simulated shear time (s)"), "{h}");
+}
+
+#[test]
+fn preset_prints_the_commented_reference() {
+    let o = slipmap(&["preset", "paper"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    for line in ["kc_g_s2 = 10.0              # g/s^2; cover spring stiffness K_c", "seed = 12345                # integer;", "duration_s = 20.0           # s of shearing"] {
+        assert!(text.contains(line), "missing {line:?} in {text}");
+    }
+    assert_eq!(slipmap(&["preset", "nope"]).status.code(), Some(2));
+}
+
+#[test]
+fn a_rerun_removes_the_previous_runs_products_and_records_its_provenance() {
+    let dir = tmp("rerun");
+    let scene = small_scene(&dir);
+    let out = dir.join("out");
+    let s = scene.to_str().unwrap();
+    let o_str = out.to_str().unwrap();
+    let o = slipmap(&["run", "--scene", s, "--out", o_str, "--quiet", "--snapshot", "--dump-every", "1000"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("snapshot.png").exists() && out.join("frames.xyz").exists());
+    let frames = std::fs::read_to_string(out.join("frames.xyz")).unwrap();
+    assert!(frames.lines().nth(1).unwrap().contains(":force:R:3:torque:R:1:contacts:I:1"), "{frames:.300}");
+    // Every row has the 14 columns the header names (species, 3 pos, 3 velo, radius, omega, 3 force, torque, contacts).
+    assert!(frames.lines().skip(2).take(20).all(|l| l.split(' ').count() == 14), "{frames:.600}");
+    let o = slipmap(&["run", "--scene", s, "--out", o_str, "--steps", "0"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("removed the previous run's") && stderr(&o).contains("snapshot.png"), "{}", stderr(&o));
+    assert!(!out.join("snapshot.png").exists() && !out.join("frames.xyz").exists());
+    let record: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    let p = &record["provenance"];
+    assert_eq!(p["command_line"][1], "run");
+    assert_eq!(p["command_line"].as_array().unwrap().last().unwrap(), "0");
+    let t = p["started_utc"].as_str().unwrap();
+    assert!(t.len() == 20 && t.ends_with('Z') && &t[4..5] == "-" && &t[10..11] == "T", "{t}");
+    assert_eq!(p["slipmap_version"], env!("CARGO_PKG_VERSION"));
+    assert!(p["cpu"].as_str().is_some_and(|c| !c.is_empty()) && p["logical_cpus"].as_u64().unwrap() >= 1);
+    // Built from this checkout: the commit is a 40-digit hash.
+    assert!(p["git_commit"].as_str().is_some_and(|c| c.len() == 40 && c.chars().all(|x| x.is_ascii_hexdigit())), "{p}");
+}
+
+/// A periodic sawtooth (region V), as (t, f) rows.
+fn sawtooth() -> Vec<(f64, f64)> {
+    (0..4000)
+        .map(|k| {
+            let u = (k as f64 * 0.01) % 1.0;
+            (k as f64 * 0.01, if u < 0.9 { u / 0.9 } else { (1.0 - u) / 0.1 })
+        })
+        .collect()
+}
+
+#[test]
+fn classify_reads_pandas_semicolons_decimal_commas_and_stdin_and_says_which_columns() {
+    let dir = tmp("classify-read");
+    let rows = sawtooth();
+    // pandas DataFrame.to_csv(): an unnamed integer index first. Without the fix the index was
+    // taken as time and `t` as the force: a straight ramp, never region V.
+    let pandas = dir.join("pandas.csv");
+    std::fs::write(&pandas, format!(",t,F\n{}", rows.iter().enumerate().map(|(i, (t, f))| format!("{i},{t},{f}\n")).collect::<String>())).unwrap();
+    let o = slipmap(&["classify", pandas.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["region"], "V");
+    assert_eq!(v["input"]["columns"]["time"], serde_json::json!({ "index": 2, "name": "t" }));
+    assert_eq!(v["input"]["columns"]["force"], serde_json::json!({ "index": 3, "name": "F" }));
+    assert_eq!(v["input"]["index_column_skipped"], true);
+    assert!(stderr(&o).contains("read time `t` (column 2), force `F` (column 3)"), "{}", stderr(&o));
+    // European spreadsheets: `;` between fields, decimal commas.
+    let semi = dir.join("semi.csv");
+    std::fs::write(&semi, format!("t;F\n{}", rows.iter().map(|(t, f)| format!("{t};{f}\n").replace('.', ",")).collect::<String>())).unwrap();
+    let o = slipmap(&["classify", semi.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("region V") && out.contains("semicolon-separated, decimal commas"), "{out}");
+    // Standard input, by `-`.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_slipmap"))
+        .args(["classify", "-", "--json"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child.stdin.take().unwrap().write_all(&std::fs::read(&pandas).unwrap()).unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["region"], "V");
+    assert_eq!(v["input"]["file"], "standard input");
+}
+
+#[test]
+fn classify_takes_many_files_writes_a_table_and_exits_with_the_worst_code() {
+    let dir = tmp("classify-batch");
+    let good = dir.join("good.csv");
+    std::fs::write(&good, format!("t,f\n{}", sawtooth().iter().map(|(t, f)| format!("{t},{f}\n")).collect::<String>())).unwrap();
+    let short = dir.join("short.csv");
+    std::fs::write(&short, "t,f\n0,1\n1,2\n").unwrap();
+    let table = dir.join("new/folder/table.csv");
+    let o = slipmap(&["classify", good.to_str().unwrap(), short.to_str().unwrap(), good.to_str().unwrap(), "--json", "--table", table.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // JSON Lines: one line per file, in order; the unreadable one says why.
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 3);
+    assert_eq!(lines[0]["region"], "V");
+    assert!(lines[1]["error"].as_str().unwrap().contains("short.csv"), "{}", lines[1]);
+    assert_eq!(lines[2]["input"]["file"], good.to_str().unwrap());
+    let t = std::fs::read_to_string(&table).unwrap();
+    let rows: Vec<&str> = t.lines().collect();
+    assert_eq!(rows.len(), 4, "{t}");
+    assert!(rows[0].starts_with("file,region,confidence,"));
+    assert!(rows[1].contains(",V,1.000,") && rows[1].ends_with(",t,f,"), "{t}");
+    assert!(rows[2].contains("at least 64"), "{t}");
+    // All readable: exit 0, one summary line each.
+    let o = slipmap(&["classify", good.to_str().unwrap(), good.to_str().unwrap()]);
+    assert!(o.status.success());
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().filter(|l| l.contains(": region V")).count(), 2);
+}
+
+#[test]
+fn classify_plot_to_a_bad_place_exits_2_before_the_analysis_and_creates_missing_folders() {
+    let dir = tmp("classify-plot");
+    let csv = dir.join("saw.csv");
+    std::fs::write(&csv, format!("t,f\n{}", sawtooth().iter().map(|(t, f)| format!("{t},{f}\n")).collect::<String>())).unwrap();
+    for bad in ["/proc/x.png", "/proc/nope/x.png"] {
+        let o = slipmap(&["classify", csv.to_str().unwrap(), "--plot", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {}", stderr(&o));
+        assert!(stderr(&o).contains(&format!("--plot {bad}: cannot write:")) && stderr(&o).contains("os error"), "{}", stderr(&o));
+        assert!(o.stdout.is_empty(), "{bad}: printed a result before refusing");
+        assert!(!stderr(&o).contains("Drawing backend"), "{}", stderr(&o));
+    }
+    let png = dir.join("a/b/why.png");
+    let o = slipmap(&["classify", csv.to_str().unwrap(), "--plot", png.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
 }

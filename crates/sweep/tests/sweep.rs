@@ -211,3 +211,50 @@ fn plot_draws_png_and_svg() {
     let svg = std::fs::read_to_string(a.join("tiny.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("∞"));
 }
+
+#[test]
+fn a_folder_in_use_refuses_a_second_run_naming_the_pid_and_the_first_completes_untouched() {
+    let dir = tmp("lock");
+    let sweep = tiny(&dir, "locked");
+    let out = dir.join("out");
+    let o_str = out.to_str().unwrap();
+    // Two seeds (12 cells) on one job: long enough for the second run to meet the first.
+    let mut first = Command::new(env!("CARGO_BIN_EXE_slipmap"))
+        .args(["sweep", sweep.to_str().unwrap(), "--out", o_str, "--quiet", "--jobs", "1", "--seeds", "2"])
+        .spawn()
+        .unwrap();
+    let pid = first.id().to_string();
+    let lock = out.join(".slipmap.lock");
+    let t = Instant::now();
+    while !std::fs::read_to_string(&lock).is_ok_and(|s| s.starts_with(&format!("{pid}\n"))) {
+        assert!(t.elapsed() < Duration::from_secs(60), "the first sweep never locked {}", out.display());
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let second: Vec<Vec<&str>> = vec![
+        vec!["sweep", sweep.to_str().unwrap(), "--out", o_str, "--quiet", "--seeds", "2"],
+        vec!["merge", "--out", o_str, o_str],
+        vec!["run", "--out", o_str, "--steps", "0"],
+    ];
+    for args in second {
+        let o = slipmap(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains(&format!("--out {o_str} is in use")) && e.contains(&format!("pid {pid}")), "{args:?}: {e}");
+    }
+    assert!(first.try_wait().unwrap().is_none(), "the first sweep ended before the second met it: the test proves nothing");
+    assert!(first.wait().unwrap().success());
+    assert_eq!(std::fs::read_to_string(&lock).unwrap(), "", "a released lock is emptied");
+
+    // The same sweep alone, into a folder with a stale lock (its pid is a process that is gone):
+    // taken over with a note, and the same diagram, byte for byte.
+    let alone = dir.join("alone");
+    std::fs::create_dir_all(&alone).unwrap();
+    let mut gone = Command::new("true").spawn().unwrap();
+    let gone_pid = gone.id();
+    gone.wait().unwrap();
+    std::fs::write(alone.join(".slipmap.lock"), format!("{gone_pid}\nslipmap sweep nightly\n")).unwrap();
+    let o = slipmap(&["sweep", sweep.to_str().unwrap(), "--out", alone.to_str().unwrap(), "--seeds", "2", "--quiet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&format!("taking over a stale lock left by process {gone_pid}")), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("diagram.json")).unwrap(), std::fs::read(alone.join("diagram.json")).unwrap());
+}
