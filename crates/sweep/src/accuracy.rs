@@ -39,6 +39,9 @@ pub struct AccuracyArgs {
     /// Runs in parallel.
     #[arg(long, default_value_t = 2, value_parser = crate::at_least_one)]
     pub jobs: usize,
+    /// Only redraw OUT/accuracy.png from OUT/accuracy.json (no run).
+    #[arg(long)]
+    pub replot: bool,
 }
 
 /// The cells of the study: (name, K_c override, rate d/s).
@@ -76,7 +79,7 @@ struct RunResult {
     region: Region,
 }
 
-#[derive(Serialize)]
+#[derive(Serialize, serde::Deserialize)]
 struct Point {
     cell: String,
     knob: String,
@@ -84,18 +87,29 @@ struct Point {
     is_default: bool,
     seeds: usize,
     /// Median over seeds of the wall time of one run (s).
+    #[serde(deserialize_with = "nan_if_null")]
     wall_s: f64,
     /// Median over seeds of |Δμ_eff| / μ_eff,ref.
+    #[serde(deserialize_with = "nan_if_null")]
     mu_eff_error: f64,
     /// Median over seeds of |Δσ| / σ_ref.
+    #[serde(deserialize_with = "nan_if_null")]
     sd_error: f64,
     /// Median over seeds of the KS distance to the reference (0–1).
+    #[serde(deserialize_with = "nan_if_null")]
     ks_intervals: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     ks_drops: f64,
     /// Fraction of seeds whose region equals the reference's.
+    #[serde(deserialize_with = "nan_if_null")]
     label_agreement: f64,
     /// Runs that failed (their seeds are left out of the medians).
     failures: Vec<String>,
+}
+
+/// JSON writes a NaN (a point whose every seed failed) as null; read it back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    <Option<f64> as serde::Deserialize>::deserialize(d).map(|v| v.unwrap_or(f64::NAN))
 }
 
 fn scene_for(cell: usize, seed: u64, knob: &Knob, setting: f64, duration: f64) -> anyhow::Result<Scene> {
@@ -206,6 +220,16 @@ pub fn run(a: AccuracyArgs) -> Result<(), Failure> {
         return Err(crate::input_error(anyhow!("--duration must be > 0 s and --seeds ≥ 1")));
     }
     let _lock = crate::lock::lock_folder(&a.out)?;
+    if a.replot {
+        let path = a.out.join("accuracy.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| crate::input_error(anyhow!("{}: cannot read: {e}", path.display())))?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| crate::input_error(anyhow!("{}: {e}", path.display())))?;
+        let points: Vec<Point> = serde_json::from_value(v["points"].clone())
+            .map_err(|e| crate::input_error(anyhow!("{}: `points`: {e}", path.display())))?;
+        plot(&points, &a.out.join("accuracy.png"))?;
+        eprintln!("redrew {}", a.out.join("accuracy.png").display());
+        return Ok(());
+    }
     // Every distinct scene runs once (the knobs' defaults coincide); the length knob reuses the
     // default run's prefixes.
     let mut keys = Vec::new();
@@ -336,8 +360,10 @@ fn markdown(points: &[Point], a: &AccuracyArgs) -> String {
 }
 
 fn plot(points: &[Point], path: &std::path::Path) -> anyhow::Result<()> {
-    crate::cli_classify::font();
+    use crate::axes::{draw_legend, log_ticks, tick_label, Mark};
     use crate::plot::drawing_error as e;
+    use plotters::coord::combinators::BindKeyPoints;
+    crate::cli_classify::font();
     let root = BitMapBackend::new(path, (1500, 900)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
     let panels = root.split_evenly((2, 3));
@@ -348,17 +374,23 @@ fn plot(points: &[Point], path: &std::path::Path) -> anyhow::Result<()> {
         let floor = 1e-4;
         let (wmin, wmax) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.wall_s), b.max(p.wall_s)));
         let (wmin, wmax) = if wmin.is_finite() && wmax > 0.0 { (wmin / 1.5, wmax * 1.5) } else { (0.1, 10.0) };
+        // Ticks chosen here: a range inside one decade got no labels at all from plotters.
         let mut chart = ChartBuilder::on(panel)
             .caption(format!("{} (reference {})", knob.name, knob.reference), ("sans-serif", 17))
             .margin(12)
             .x_label_area_size(38)
             .y_label_area_size(55)
-            .build_cartesian_2d((wmin..wmax).log_scale(), (floor..2.0f64).log_scale())
+            .build_cartesian_2d(
+                (wmin..wmax).log_scale().with_key_points(log_ticks(wmin, wmax)),
+                (floor..2.0f64).log_scale().with_key_points(vec![1e-4, 1e-3, 0.01, 0.1, 1.0]),
+            )
             .map_err(e)?;
         chart
             .configure_mesh()
             .x_desc("wall time of one run (s)")
             .y_desc("|Δμ_eff| / μ_eff")
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&|v| if *v <= 1e-4 { "≤ 1e-4".into() } else { tick_label(v) })
             .label_style(("sans-serif", 12))
             .draw()
             .map_err(e)?;
@@ -366,20 +398,13 @@ fn plot(points: &[Point], path: &std::path::Path) -> anyhow::Result<()> {
             // The seed-to-seed floor of this cell, dashed.
             if let Some(f) = points.iter().find(|p| p.knob == SEED_FLOOR && p.cell == *cell) {
                 let y = f.mu_eff_error.max(floor);
-                let col = colours[c];
-                chart
-                    .draw_series(DashedLineSeries::new(vec![(wmin, y), (wmax, y)], 6, 4, col.stroke_width(1)))
-                    .map_err(e)?
-                    .label(format!("{cell}: seed to seed"))
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(1)));
+                chart.draw_series(DashedLineSeries::new(vec![(wmin, y), (wmax, y)], 6, 4, colours[c].stroke_width(1))).map_err(e)?;
             }
             let mut series: Vec<&&Point> = pts.iter().filter(|p| p.cell == *cell).collect();
             series.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
             let xy: Vec<(f64, f64)> = series.iter().map(|p| (p.wall_s, p.mu_eff_error.max(floor))).collect();
             let col = colours[c];
-            chart.draw_series(LineSeries::new(xy.clone(), col.stroke_width(2))).map_err(e)?.label(*cell).legend(
-                move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)),
-            );
+            chart.draw_series(LineSeries::new(xy.clone(), col.stroke_width(2))).map_err(e)?;
             for p in &series {
                 let at = (p.wall_s, p.mu_eff_error.max(floor));
                 let size = if p.is_default { 8 } else { 4 };
@@ -393,7 +418,17 @@ fn plot(points: &[Point], path: &std::path::Path) -> anyhow::Result<()> {
                     .map_err(e)?;
             }
         }
-        chart.configure_series_labels().border_style(BLACK).label_font(("sans-serif", 12)).draw().map_err(e)?;
+    }
+    // One legend for all panels, in the sixth (empty) one: none covers data.
+    if let Some(key) = panels.get(KNOBS.len()) {
+        let mut entries = Vec::new();
+        for (c, (cell, _, _)) in CELLS.iter().enumerate() {
+            entries.push((format!("{cell}: error against the knob's reference"), Mark::Line(colours[c], 2)));
+            entries.push((format!("{cell}: seed-to-seed scatter at the defaults"), Mark::Dashed(colours[c])));
+        }
+        entries.push(("large dot: the default setting; labels: the setting".into(), Mark::Dot(BLACK)));
+        entries.push(("errors below 1e-4 are drawn at 1e-4".into(), Mark::Dot(RGBColor(150, 150, 150))));
+        draw_legend(key, &entries, 60)?;
     }
     root.present().map_err(e)?;
     Ok(())

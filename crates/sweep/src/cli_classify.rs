@@ -197,7 +197,11 @@ fn classify_one(file: &Path, shown: &str, opts: &ReadOptions, a: &ClassifyArgs, 
     }
     if let Some((p, f)) = plot_file {
         drop(f);
-        plot(p, signal, &report).with_context(|| format!("cannot draw {}", p.display()))?;
+        let names = match &loaded.format {
+            Some(f) => [&f.time, &f.force].map(|c| c.name.clone().unwrap_or_else(|| format!("column {}", c.index))),
+            None => ["t".to_string(), "f".to_string()],
+        };
+        plot(p, signal, &report, (&names[0], &names[1])).with_context(|| format!("cannot draw {}", p.display()))?;
     }
     Ok((report, loaded))
 }
@@ -230,36 +234,43 @@ pub fn font() {
 
 /// Signal (raw grey, denoised black) with event peaks (red) and troughs (blue) and the stage fits
 /// (curved: orange, straight: green) above; the Welch spectrum with its red-noise background below.
-pub fn plot(path: &Path, sig: &ShearSignal, r: &Report) -> anyhow::Result<()> {
+/// Axes are named from the columns read (`axes`: time, force), with units for slipmap's own.
+/// Legends sit beside the charts; on long records every k-th event marker is drawn (the legend
+/// says k).
+pub fn plot(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, &str)) -> anyhow::Result<()> {
+    use crate::axes::{column_axis, draw_legend, log_ticks, tick_label, Mark};
+    use plotters::coord::combinators::BindKeyPoints;
     font();
+    let (time_axis, force_axis) = (column_axis(axes.0), column_axis(axes.1));
+    let per_time = if axes.0 == "t_s" { "1/s".to_string() } else { format!("1/unit of {}", axes.0) };
     let root = BitMapBackend::new(path, (1400, 900)).into_drawing_area();
     root.fill(&WHITE)?;
     let (top, bottom) = root.split_vertically(560);
+    let (top, top_key) = top.split_horizontally(1160);
+    let (bottom, bottom_key) = bottom.split_horizontally(1160);
     let x = &r.detail.denoised;
     let n = x.len();
     let t = |k: usize| sig.t0 + k as f64 * sig.dt;
     let (lo, hi) = sig.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     let pad = 0.05 * (hi - lo).max(1e-300);
     let mut c = ChartBuilder::on(&top)
-        .caption(format!("region {} (confidence {:.2}): {}", r.region, r.confidence, r.reason), ("sans-serif", 20))
+        .caption(format!("region {} (confidence {:.2}): {}", r.region, r.confidence, r.reason), ("sans-serif", 18))
         .margin(10)
-        .x_label_area_size(35)
-        .y_label_area_size(70)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
         .build_cartesian_2d(t(0)..t(n - 1), (lo - pad)..(hi + pad))?;
-    c.configure_mesh().x_desc("time").y_desc("force").label_style(("sans-serif", 14)).draw()?;
+    c.configure_mesh().x_desc(time_axis.as_str()).y_desc(force_axis.as_str()).label_style(("sans-serif", 14)).draw()?;
     let stride = (n / 20000).max(1);
-    c.draw_series(LineSeries::new((0..n).step_by(stride).map(|k| (t(k), sig.values[k])), RGBColor(190, 190, 190)))?;
-    c.draw_series(LineSeries::new((0..n).step_by(stride).map(|k| (t(k), x[k])), BLACK))?
-        .label("denoised")
-        .legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], BLACK));
-    c.draw_series(r.detail.events.iter().map(|e| Circle::new((t(e.peak), x[e.peak]), 3, RED.filled())))?
-        .label("event peak")
-        .legend(|(a, b)| Circle::new((a + 10, b), 3, RED.filled()));
-    c.draw_series(r.detail.events.iter().map(|e| Circle::new((t(e.trough), x[e.trough]), 3, BLUE.filled())))?
-        .label("event trough")
-        .legend(|(a, b)| Circle::new((a + 10, b), 3, BLUE.filled()));
+    let (grey, orange, green) = (RGBColor(190, 190, 190), RGBColor(240, 140, 0), RGBColor(0, 160, 60));
+    c.draw_series(LineSeries::new((0..n).step_by(stride).map(|k| (t(k), sig.values[k])), grey))?;
+    c.draw_series(LineSeries::new((0..n).step_by(stride).map(|k| (t(k), x[k])), BLACK))?;
+    // At most ~300 markers of each kind: more only hide the signal under them.
+    let every = r.detail.events.len().div_ceil(300).max(1);
+    let shown = r.detail.events.iter().step_by(every);
+    c.draw_series(shown.clone().map(|e| Circle::new((t(e.peak), x[e.peak]), 3, RED.filled())))?;
+    c.draw_series(shown.map(|e| Circle::new((t(e.trough), x[e.trough]), 3, BLUE.filled())))?;
     for st in &r.detail.stages {
-        let colour = if st.curved { RGBColor(240, 140, 0) } else { RGBColor(0, 160, 60) };
+        let colour = if st.curved { orange } else { green };
         let len = (st.end - st.start).max(1);
         let pts = (0..=16).map(|q| {
             let u = q as f64 / 16.0;
@@ -268,22 +279,44 @@ pub fn plot(path: &Path, sig: &ShearSignal, r: &Report) -> anyhow::Result<()> {
         });
         c.draw_series(LineSeries::new(pts, colour.stroke_width(2)))?;
     }
-    c.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+    let thinned = if every > 1 { format!(" (1 in {every} shown)") } else { String::new() };
+    draw_legend(
+        &top_key,
+        &[
+            ("signal as read".into(), Mark::Line(grey, 1)),
+            ("denoised (running median)".into(), Mark::Line(BLACK, 1)),
+            (format!("event peak{thinned}"), Mark::Dot(RED)),
+            (format!("event trough{thinned}"), Mark::Dot(BLUE)),
+            ("curved stage fit".into(), Mark::Line(orange, 2)),
+            ("straight stage fit".into(), Mark::Line(green, 2)),
+        ],
+        60,
+    )?;
     if let Some(sp) = &r.detail.spectrum {
         let pts: Vec<(f64, f64)> = sp.freqs.iter().zip(&sp.psd).skip(1).map(|(&f, &p)| (f, p.max(1e-300))).collect();
         let bg: Vec<(f64, f64)> = sp.freqs.iter().zip(&sp.background).skip(1).map(|(&f, &p)| (f, p.max(1e-300))).collect();
         let (fmin, fmax) = (pts.first().map_or(1e-3, |p| p.0), pts.last().map_or(1.0, |p| p.0));
         let (pmin, pmax) = pts.iter().chain(&bg).fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
+        let (plo, phi) = (pmin.max(pmax * 1e-12), pmax * 2.0);
         let mut s = ChartBuilder::on(&bottom)
-            .caption(format!("Welch spectrum: peak {:.4} (1/time unit), {:.1}× the red-noise background", sp.peak_frequency, sp.prominence), ("sans-serif", 18))
+            .caption(format!("Welch spectrum: peak {:.4} ({per_time}), {:.1}× the red-noise background", sp.peak_frequency, sp.prominence), ("sans-serif", 18))
             .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(70)
-            .build_cartesian_2d((fmin..fmax).log_scale(), (pmin.max(pmax * 1e-12)..pmax * 2.0).log_scale())?;
-        s.configure_mesh().x_desc("frequency (1/time unit)").y_desc("PSD").label_style(("sans-serif", 14)).draw()?;
-        s.draw_series(LineSeries::new(pts, BLACK))?.label("PSD").legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], BLACK));
-        s.draw_series(LineSeries::new(bg, RED))?.label("AR(1) background").legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], RED));
-        s.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d(
+                (fmin..fmax).log_scale().with_key_points(log_ticks(fmin, fmax)),
+                (plo..phi).log_scale().with_key_points(log_ticks(plo, phi).into_iter().step_by(3).collect()),
+            )?;
+        s.configure_mesh()
+            .x_desc(format!("frequency ({per_time})"))
+            .y_desc(if axes.0 == "t_s" && axes.1.ends_with("_dyn") { "PSD (dyn² s)".to_string() } else { format!("PSD ({}² × {})", axes.1, axes.0) })
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
+            .label_style(("sans-serif", 14))
+            .draw()?;
+        s.draw_series(LineSeries::new(pts, BLACK))?;
+        s.draw_series(LineSeries::new(bg, RED))?;
+        draw_legend(&bottom_key, &[("PSD".into(), Mark::Line(BLACK, 1)), ("AR(1) red-noise background".into(), Mark::Line(RED, 1))], 60)?;
     }
     root.present()?;
     Ok(())

@@ -172,7 +172,17 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     }
     drop(frames);
     if a.snapshot {
-        crate::frames::snapshot_png(&a.out.join("snapshot.png"), &engine.world, plan.preflight.kn_g_s2)?;
+        let origin = match (&a.scene.scene, &a.scene.preset) {
+            (Some(f), _) => format!("scene {}", f.display()),
+            (None, p) => format!("preset {}", p.as_deref().unwrap_or("paper")),
+        };
+        let title = format!(
+            "t = {:.3} s of shear, K_c = {} g/s², V = {} d/s, {origin}",
+            engine.time(),
+            scene.drive.kc_g_s2,
+            scene.drive.rate_d_s
+        );
+        crate::frames::snapshot_png(&a.out.join("snapshot.png"), &engine.world, plan.preflight.kn_g_s2, &title)?;
     }
     let shear_wall = t1.elapsed().as_secs_f64();
     progress.bar.finish_and_clear();

@@ -26,6 +26,7 @@ macro_rules! example {
 
 mod accuracy;
 mod atomic;
+mod axes;
 mod claims;
 mod cli_classify;
 mod cli_run;

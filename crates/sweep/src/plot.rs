@@ -8,7 +8,9 @@ use plotters::prelude::*;
 use slipmap_classify::Region;
 use slipmap_engine::Stiffness;
 
+use crate::axes::{log_ticks, tick_label};
 use crate::runner::Diagram;
+use plotters::coord::combinators::BindKeyPoints;
 
 /// Where ∞ is drawn on the K_c axis.
 pub const INF_AT: f64 = 100.0;
@@ -27,6 +29,13 @@ pub fn colour(r: Region) -> RGBColor {
         Region::V => RGBColor(255, 127, 14),
         Region::Undetermined => RGBColor(150, 150, 150),
     }
+}
+
+/// K_c ticks: 1-2-5 up to 50, then ∞ at INF_AT (values above it are not K_c values).
+fn kc_ticks() -> Vec<f64> {
+    let mut t: Vec<f64> = log_ticks(0.2, 300.0).into_iter().filter(|v| *v <= INF_AT / 2.0).collect();
+    t.push(INF_AT);
+    t
 }
 
 fn kc_y(k: Stiffness) -> f64 {
@@ -78,13 +87,17 @@ where
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d((rmin..rmax).log_scale(), (0.2f64..300.0).log_scale())
+        .build_cartesian_2d(
+            (rmin..rmax).log_scale().with_key_points(log_ticks(rmin, rmax)),
+            (0.2f64..300.0).log_scale().with_key_points(kc_ticks()),
+        )
         .map_err(e)?;
     chart
         .configure_mesh()
         .x_desc("shear rate V/d (d/s)")
         .y_desc("K_c (g/s²)")
-        .y_label_formatter(&|y| if (*y - INF_AT).abs() < 1e-9 { "∞".into() } else { format!("{y}") })
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&|y| if (*y - INF_AT).abs() < 1e-9 { "∞".into() } else { tick_label(y) })
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(e)?;
@@ -119,6 +132,15 @@ where
         let y = 80 + 32 * k as i32;
         right.draw(&marker::<DB>(*r, *failed, (20, y))).map_err(e)?;
         right.draw(&Text::new(label.clone(), (40, y - 8), ("sans-serif", 15))).map_err(e)?;
+    }
+    if overlay.is_some() {
+        // The overlay's two lines have legend rows too.
+        let y = 80 + 32 * rows.len() as i32;
+        right.draw(&PathElement::new(vec![(8, y), (34, y)], BLACK.mix(0.6).stroke_width(1))).map_err(e)?;
+        right.draw(&Text::new("K_c = K_d (springs in series)".to_string(), (40, y - 8), ("sans-serif", 13))).map_err(e)?;
+        right.draw(&PathElement::new(vec![(8, y + 24), (34, y + 24)], BLACK.stroke_width(1))).map_err(e)?;
+        right.draw(&Text::new("V/d = √(K_e/M)/2π, where in range".to_string(), (40, y + 16), ("sans-serif", 13))).map_err(e)?;
+        rows.push((Region::Undetermined, false, String::new()));
     }
     let n = |f: &dyn Fn(&crate::runner::DiagramCell) -> bool| d.cells.iter().filter(|c| f(c)).count();
     let notes = [

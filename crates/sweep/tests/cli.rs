@@ -386,3 +386,20 @@ fn classify_plot_to_a_bad_place_exits_2_before_the_analysis_and_creates_missing_
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
 }
+
+#[test]
+fn accuracy_replots_from_its_json_without_running() {
+    let dir = tmp("replot");
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../results/accuracy/accuracy.json");
+    std::fs::copy(&committed, dir.join("accuracy.json")).unwrap();
+    let t = std::time::Instant::now();
+    let o = slipmap(&["accuracy", "--replot", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(t.elapsed().as_secs_f64() < 30.0, "a replot runs no simulation");
+    assert!(std::fs::metadata(dir.join("accuracy.png")).unwrap().len() > 20_000);
+    assert!(!dir.join("accuracy.md").exists(), "a replot writes only the picture");
+    std::fs::write(dir.join("accuracy.json"), "{\"points\": 3}").unwrap();
+    let o = slipmap(&["accuracy", "--replot", "--out", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("accuracy.json: `points`"), "{}", stderr(&o));
+}
