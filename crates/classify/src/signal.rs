@@ -287,7 +287,9 @@ fn layout(src: Source, name: &str, opts: &ReadOptions) -> Result<Layout, SignalE
             Sep::Space
         };
         let fields = split(l, sep);
-        let decimal_comma = sep != Sep::Comma && fields.iter().any(|f| has_decimal_comma(f));
+        // Any separator but the comma leaves the comma free to be a decimal mark (`0,25`); whether
+        // the file uses it is recorded as rows are read.
+        let decimal_comma = sep != Sep::Comma;
         let numeric: Vec<bool> = fields.iter().map(|s| number(s, decimal_comma).is_some()).collect();
         if !numeric.iter().any(|&b| b) {
             // The header (the first text line); later text-only lines are rulers like "-----".
@@ -361,7 +363,7 @@ fn layout(src: Source, name: &str, opts: &ReadOptions) -> Result<Layout, SignalE
                 Sep::Tab => "tab",
                 Sep::Space => "whitespace",
             },
-            decimal_comma,
+            decimal_comma: false,
             index_column_skipped: index_column && time != 0 && force != 0,
         };
         return Ok(Layout { time, force, sep, decimal_comma, format });
@@ -375,7 +377,8 @@ fn layout(src: Source, name: &str, opts: &ReadOptions) -> Result<Layout, SignalE
 }
 
 fn read_text(src: Source, name: &str, opts: &ReadOptions) -> Result<Loaded, SignalError> {
-    let lay = layout(src, name, opts)?;
+    let mut lay = layout(src, name, opts)?;
+    let saw_decimal_comma = std::cell::Cell::new(false);
     let parse_row = |no: usize, line: &str| -> Result<Option<(f64, f64)>, SignalError> {
         let l = line.trim();
         if l.is_empty() || l.starts_with('#') {
@@ -388,7 +391,12 @@ fn read_text(src: Source, name: &str, opts: &ReadOptions) -> Result<Loaded, Sign
                     file: name.into(),
                     reason: format!("line {no}: {} field(s), column {} missing", fields.len(), k + 1),
                 }),
-                Some(s) => Ok(number(s, lay.decimal_comma)),
+                Some(s) => {
+                    if lay.decimal_comma && has_decimal_comma(s) {
+                        saw_decimal_comma.set(true);
+                    }
+                    Ok(number(s, lay.decimal_comma))
+                }
             }
         };
         match (get(lay.time)?, get(lay.force)?) {
@@ -441,6 +449,7 @@ fn read_text(src: Source, name: &str, opts: &ReadOptions) -> Result<Loaded, Sign
         values[last + 1..].iter_mut().for_each(|v| *v = v1);
     }
     fill_gaps(&mut values);
+    lay.format.decimal_comma = saw_decimal_comma.get();
     Ok(Loaded {
         signal: ShearSignal { t0, dt, values },
         format: Some(lay.format),

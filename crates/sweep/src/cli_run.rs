@@ -271,7 +271,7 @@ impl Progress {
         let est = pf.disks as f64 * pf.prepare_steps as f64 / slipmap_engine::plan::REFERENCE_THROUGHPUT;
         let bar = ProgressBar::new_spinner();
         bar.set_style(ProgressStyle::with_template("{spinner} {msg}, {elapsed} so far").expect("valid template"));
-        bar.set_message(format!("preparing the packing: {} steps, est. {est:.0} s", pf.prepare_steps));
+        bar.set_message(format!("preparing the packing: {} steps, est. {est:.1} s", pf.prepare_steps));
         bar.enable_steady_tick(std::time::Duration::from_millis(200));
         bar
     }
