@@ -225,13 +225,18 @@ where
         let vn = vrx * nx + vry * ny;
         let meff = meffs[l];
         let (f_spring, c_n) = m.law.normal(r, rsum, meff);
-        // Normal force along n (repulsive > 0): spring minus dashpot (eq. 1).
-        let mut fn_ = f_spring - c_n * vn;
-        let mut fx = fn_ * nx * on;
-        let mut fy = fn_ * ny * on;
+        // The contact's normal force along n (repulsive > 0): spring minus dashpot (eq. 1),
+        // floored at 0 under limit_damping.
+        let f_contact = L::contact_force(f_spring, c_n, vn);
+        let mut fx = f_contact * nx * on;
+        let mut fy = f_contact * ny * on;
+        // What presses the surfaces together, for the Coulomb cap: the contact's force plus,
+        // with cohesion, the bond's pull (PHYSICS.md §2.5; LAMMPS' DMT cap μ|F_n + 2 F_pulloff|
+        // with F_n = F_contact − F_coh). The bond raises the cap: a bonded pair at rest, where
+        // spring and bond balance, keeps its friction.
+        let mut f_pressing = f_contact;
         if C::ON {
-            // A grain–grain bond forms at touch and pulls until it breaks (PHYSICS.md §2.5);
-            // its pull presses a touching contact, so it counts in the Coulomb cap.
+            // A grain–grain bond forms at touch and pulls until it breaks (PHYSICS.md §2.5).
             let range = b.range[l];
             let alive = touching || (b.bond[l] != 0.0 && r < rsum + range);
             let bond = if alive { b.grains[l] } else { 0.0 };
@@ -239,7 +244,7 @@ where
             let f_over_r = fc / r;
             fx = if touching { fx - fc * nx } else { -(f_over_r * dx) };
             fy = if touching { fy - fc * ny } else { -(f_over_r * dy) };
-            fn_ -= fc;
+            f_pressing += fc;
             b.bond[l] = bond;
         }
         let mut tor = 0.0;
@@ -263,7 +268,7 @@ where
             let fsx = -(kt * sx + c_t * vtx);
             let fsy = -(kt * sy + c_t * vty);
             let fs2 = fsx * fsx + fsy * fsy;
-            let cap = mu * fn_.abs();
+            let cap = mu * f_pressing.abs();
             // Coulomb: |f_t| ≤ μ|f_n|; a sliding spring slips to the length that gives the cap
             // (an unstretched one just carries no force). Both outcomes are computed, one kept.
             let slide = fs2 > cap * cap;

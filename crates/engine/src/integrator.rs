@@ -7,12 +7,12 @@
 //! ([`Isa`]); the per-disk loops run over zipped slices so they vectorise, and the pair kernel
 //! is in [`crate::contact`].
 
-use crate::error::RunError;
+use crate::error::{Overload, PairKind, RunError};
 use crate::isa::Isa;
 use crate::law::{Cohesion, ContactLaw, Drive, Friction, Gravity, Model, Rotation};
 use crate::neighbor::NeighborList;
 use crate::sink::{Flow, Sample, Sink};
-use crate::world::World;
+use crate::world::{DiskKind, World};
 
 /// A world, its neighbour list and its clock.
 #[derive(Clone, Debug)]
@@ -25,6 +25,8 @@ pub struct Engine {
     pub step: u64,
     /// Extra viscous damping on mobile disks (g/s); only the preparation uses it.
     pub viscous: f64,
+    /// Extra viscous damping on the cover's vertical motion (g/s); only the preparation uses it.
+    pub viscous_cover: f64,
     /// Overlap guard, as a fraction of the pair's mean diameter (paper: d/4).
     pub overlap_limit: f64,
     /// Largest overlap seen since the last reset (fraction of the pair's mean diameter).
@@ -47,6 +49,7 @@ impl Engine {
             dt,
             step: 0,
             viscous: 0.0,
+            viscous_cover: 0.0,
             overlap_limit: 0.25,
             max_overlap: 0.0,
             forces_current: false,
@@ -308,7 +311,7 @@ impl Engine {
         let worst = crate::contact::contacts(&mut self.world, &mut self.neighbors, &mut self.block, m, self.dt);
         self.max_overlap = self.max_overlap.max(worst);
         if worst > self.overlap_limit {
-            return Err(self.overlap_error());
+            return Err(self.overlap_error(m));
         }
         let w = &mut self.world;
         if G::ON {
@@ -329,8 +332,8 @@ impl Engine {
             let (fx, fy) = range.fold((0.0, 0.0), |(a, b), i| (a + w.fx[i], b + w.fy[i]));
             c.fx_grains = fx;
             c.fy_grains = fy;
-            if self.viscous > 0.0 {
-                c.fy_grains -= self.viscous * c.offsets.len() as f64 * c.vy;
+            if self.viscous_cover > 0.0 {
+                c.fy_grains -= self.viscous_cover * c.vy;
             }
             c.f_drive = if D::SPRING {
                 // PHYSICS.md §2.7: M_c ẍ = F_x + K_c (x₀ + X(t) − x).
@@ -344,21 +347,52 @@ impl Engine {
         Ok(())
     }
 
-    fn overlap_error(&self) -> RunError {
+    fn overlap_error<L: ContactLaw, F, C, R, G, D>(&self, m: &Model<L, F, C, R, G, D>) -> RunError {
+        let overloads = self.overloads(&m.law);
+        let (i, j, overlap_d) = overloads.first().map_or((0, 0, 0.0), |o| (o.i, o.j, o.overlap_d));
+        RunError::Overlap { step: self.step, time_s: self.time(), i, j, overlap_d, overloads }
+    }
+
+    /// Every listed pair overlapping beyond the guard's limit, worst first: which bodies it joins
+    /// and whether it is an impact or a slow overload ([`Overload`]).
+    pub fn overloads<L: ContactLaw>(&self, law: &L) -> Vec<Overload> {
         let w = &self.world;
         let nl = &self.neighbors;
-        let (mut best, mut bi, mut bj) = (0.0, 0, 0);
+        // A blade disk hangs below the cover row: its offset is below the row's (the highest).
+        let row_dy = w.cover.as_ref().map_or(0.0, |c| c.offsets.iter().map(|o| o.1).fold(f64::NEG_INFINITY, f64::max));
+        let mut out = Vec::new();
         for k in 0..nl.pi.len() {
             let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
             let dx = w.wrap_dx(w.x[i] - w.x[j]);
             let dy = w.y[i] - w.y[j];
+            let r = (dx * dx + dy * dy).sqrt();
             let rsum = w.radius[i] + w.radius[j];
-            let o = (rsum - (dx * dx + dy * dy).sqrt()) / rsum;
-            if o > best {
-                (best, bi, bj) = (o, i, j);
+            let o = (rsum - r) / rsum;
+            if !(o > self.overlap_limit) {
+                continue;
             }
+            let kind = match w.kind(j) {
+                DiskKind::Mobile => PairKind::GrainGrain,
+                DiskKind::Bottom => PairKind::GrainBottom,
+                DiskKind::Cover => {
+                    let c = w.cover.as_ref().expect("a cover disk has a cover");
+                    if c.offsets[j - w.n_mobile].1 < row_dy - 0.5 * w.radius[j] {
+                        PairKind::GrainBlade
+                    } else {
+                        PairKind::GrainCover
+                    }
+                }
+            };
+            let approach = -((w.vx[i] - w.vx[j]) * dx + (w.vy[i] - w.vy[j]) * dy) / r;
+            let meff = 1.0 / (w.inv_mass[i] + w.inv_mass[j]);
+            let (f_spring, _) = law.normal(r, rsum, meff);
+            // Contact forces only: the guard runs before gravity is added (at g = 1 a grain's
+            // weight is ~1e-3 of a spring force at d/4).
+            let impact = w.fx[i].hypot(w.fy[i]) >= 0.5 * f_spring;
+            out.push(Overload { i, j, kind, overlap_d: o, approach_cm_s: approach, impact });
         }
-        RunError::Overlap { step: self.step, time_s: self.time(), i: bi, j: bj, overlap_d: best }
+        out.sort_by(|a, b| b.overlap_d.total_cmp(&a.overlap_d));
+        out
     }
 
     /// Total mechanical energy (erg): kinetic + normal springs + tangential springs + bonds +

@@ -14,6 +14,44 @@ pub trait ContactLaw: Copy + Send + Sync + 'static {
     fn normal_energy(&self, r: f64, rsum: f64) -> f64;
     /// Normal stiffness at touching contact (pre-flight estimates).
     fn kn_at_contact(&self, rsum: f64) -> f64;
+    /// LAMMPS `limit_damping`: a separating contact's dashpot never makes the contact pull.
+    const LIMIT_DAMPING: bool = false;
+    /// The contact's normal force (repulsive > 0) from spring and dashpot: f_spring − c v_n
+    /// (eq. 1), floored at 0 under `limit_damping` (a NaN stays NaN for the guard to see).
+    #[inline(always)]
+    fn contact_force(f_spring: f64, c_n: f64, vn: f64) -> f64 {
+        let f = f_spring - c_n * vn;
+        if Self::LIMIT_DAMPING && f < 0.0 {
+            0.0
+        } else {
+            f
+        }
+    }
+}
+
+/// Any contact law with LAMMPS' `limit_damping` (`contact.limit_damping = true`): when the
+/// dashpot of a separating contact outweighs its spring, the contact's normal force is 0 instead
+/// of a pull (LAMMPS `gran/*` keyword `limit_damping`: `if (ccel < 0) ccel = 0`). Cohesion is a
+/// separate force and still pulls.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LimitDamping<L>(pub L);
+
+impl<L: ContactLaw> ContactLaw for LimitDamping<L> {
+    const LIMIT_DAMPING: bool = true;
+    #[inline(always)]
+    fn normal(&self, r: f64, rsum: f64, meff: f64) -> (f64, f64) {
+        self.0.normal(r, rsum, meff)
+    }
+    #[inline(always)]
+    fn tangential(&self, r: f64, rsum: f64, meff: f64) -> (f64, f64) {
+        self.0.tangential(r, rsum, meff)
+    }
+    fn normal_energy(&self, r: f64, rsum: f64) -> f64 {
+        self.0.normal_energy(r, rsum)
+    }
+    fn kn_at_contact(&self, rsum: f64) -> f64 {
+        self.0.kn_at_contact(rsum)
+    }
 }
 
 /// LAMMPS `gran/hooke/history`: f_n = k_n δ − m_eff γ_n v_n, f_t = −k_t s − m_eff γ_t v_t.
@@ -316,6 +354,8 @@ pub struct Model<L, F, C, R, G, D> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ModelSpec {
     pub law: LawChoice,
+    /// LAMMPS `limit_damping` on the contact law ([`LimitDamping`]).
+    pub limit_damping: bool,
     /// μ; `None` = frictionless (no tangential spring at all).
     pub friction: Option<f64>,
     pub cohesion: Option<PaperCohesion>,
@@ -344,9 +384,11 @@ pub trait ModelVisitor {
 
 /// Pick the concrete types for `spec` (the only runtime branch on effects) and call the visitor.
 pub fn dispatch<V: ModelVisitor>(spec: &ModelSpec, v: V) -> V::Out {
-    match spec.law {
-        LawChoice::Paper(l) => with_friction(spec, l, v),
-        LawChoice::Hooke(l) => with_friction(spec, l, v),
+    match (spec.law, spec.limit_damping) {
+        (LawChoice::Paper(l), false) => with_friction(spec, l, v),
+        (LawChoice::Paper(l), true) => with_friction(spec, LimitDamping(l), v),
+        (LawChoice::Hooke(l), false) => with_friction(spec, l, v),
+        (LawChoice::Hooke(l), true) => with_friction(spec, LimitDamping(l), v),
     }
 }
 

@@ -58,7 +58,7 @@ pub mod scene;
 pub mod sink;
 pub mod world;
 
-pub use error::{EngineError, Refusal, RunError, SceneError};
+pub use error::{EngineError, Overload, PairKind, Refusal, RunError, SceneError};
 pub use integrator::Engine;
 pub use isa::Isa;
 pub use packing::{engine_from_packing, packing_key, prepare, Packing};
@@ -73,7 +73,7 @@ use serde::{Deserialize, Serialize};
 
 /// Engine version: part of every packing key and cell hash, so a new engine never reuses old results.
 /// The `+nN` suffix is bumped whenever a change alters the numbers a run produces.
-pub const ENGINE_VERSION: &str = concat!("slipmap-engine ", env!("CARGO_PKG_VERSION"), "+n2");
+pub const ENGINE_VERSION: &str = concat!("slipmap-engine ", env!("CARGO_PKG_VERSION"), "+n3");
 
 /// What a shear run did.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -127,22 +127,26 @@ impl<S: Sink + ?Sized> ModelVisitor for Shear<'_, S> {
 }
 
 /// Shear `packing` as `plan` says, pushing rows into `sink`.
-pub fn shear<S: Sink + ?Sized>(plan: &Plan, packing: &Packing, sink: &mut S) -> Result<Outcome, RunError> {
+///
+/// The sink is a trait object: it is called once per output row, not per pair, and the step's
+/// every model × instruction-set build is then compiled once, in this crate, not again for
+/// each sink type of each caller.
+pub fn shear(plan: &Plan, packing: &Packing, sink: &mut dyn Sink) -> Result<Outcome, RunError> {
     let mut engine = engine_from_packing(plan, packing)?;
     shear_engine(plan, &mut engine, sink)
 }
 
 /// Shear an engine already at the start of the drive (see [`engine_from_packing`]).
-pub fn shear_engine<S: Sink + ?Sized>(plan: &Plan, engine: &mut Engine, sink: &mut S) -> Result<Outcome, RunError> {
+pub fn shear_engine(plan: &Plan, engine: &mut Engine, sink: &mut dyn Sink) -> Result<Outcome, RunError> {
     shear_observed(plan, engine, sink, 0, &mut |_| {})
 }
 
 /// [`shear_engine`], also showing the state to `observer` at the start and every `frame_every`
 /// steps (rounded up to whole output intervals), e.g. to write trajectory frames.
-pub fn shear_observed<S: Sink + ?Sized>(
+pub fn shear_observed(
     plan: &Plan,
     engine: &mut Engine,
-    sink: &mut S,
+    sink: &mut dyn Sink,
     frame_every: u64,
     observer: &mut dyn FnMut(&Engine),
 ) -> Result<Outcome, RunError> {

@@ -3,7 +3,7 @@
 //!
 //! 1. A frozen bottom row of touching disks at y = 0; grains on a loose staggered lattice (two per
 //!    2d in x, rows 1.1 d apart, from y = 2.2 d), jittered ±jitter·d, Gaussian velocities with zero
-//!    total momentum.
+//!    total momentum. With blades, no site lies within (1 + 2·jitter) d of a cover or blade disk.
 //! 2. Settle `settle_s` under gravity with extra viscous damping, then `relax_s` without.
 //!    `dense`: frictionless so far; `loose`: with the scene's μ.
 //! 3. Switch the scene's μ on (history starts from zero) and relax `relax_s`.
@@ -109,11 +109,11 @@ pub fn prepare(plan: &Plan) -> Result<Packing, RunError> {
     let pitch_x = len / per_row as f64;
     let pitch_y = 1.1 * d;
     let y0 = 2.2 * d;
-    let blades = blade_columns(scene);
-    let blade_len = if scene.cover.blades { scene.cover.blade_disks } else { 0 };
     let rows_needed = |skip: usize| (scene.cell.mobile_disks + skip).div_ceil(per_row);
-    // Lattice sites, bottom up; with blades, the sites near a blade column in the top rows are
-    // left out and the lattice grows until it holds every grain.
+    // Lattice sites, bottom up; with blades, a site closer than (1 + 2·jitter) d to any cover or
+    // blade disk is left out (so no grain starts overlapping one, whatever its jitter), and the
+    // lattice grows until it holds every grain.
+    let clearance = (1.0 + 2.0 * scene.packing.jitter_d) * d;
     let mut sites = Vec::new();
     let mut rows = rows_needed(0);
     let mut cover_y;
@@ -121,16 +121,18 @@ pub fn prepare(plan: &Plan) -> Result<Packing, RunError> {
         sites.clear();
         let top = y0 + (rows as f64 - 1.0) * pitch_y;
         cover_y = top + 1.5 * d;
+        let cover = if scene.cover.blades { cover_row(scene, cover_y) } else { Vec::new() };
         for row in 0..rows {
             let y = y0 + row as f64 * pitch_y;
             let shift = if row % 2 == 0 { 0.25 } else { 0.75 };
             for c in 0..per_row {
                 let x = (c as f64 + shift) * pitch_x;
-                let near_blade = blades.iter().any(|&bx| {
-                    let dx = crate::world::wrap(x - bx, len).abs();
-                    dx < 1.2 * d && y > cover_y - (blade_len as f64 + 0.8) * d
+                let clear = cover.iter().all(|c| {
+                    let dx = crate::world::wrap(x - c.x, len);
+                    let dy = y - c.y;
+                    dx * dx + dy * dy >= clearance * clearance
                 });
-                if !near_blade {
+                if clear {
                     sites.push((x, y));
                 }
             }
@@ -175,8 +177,10 @@ pub fn prepare(plan: &Plan) -> Result<Packing, RunError> {
     let shear_mu = model_spec(scene, true, None);
 
     engine.viscous = p.viscous_g_s;
+    engine.viscous_cover = p.viscous_g_s * cover_disks(scene) as f64;
     stage(&mut engine, &settle, p.settle_s)?;
     engine.viscous = 0.0;
+    engine.viscous_cover = 0.0;
     stage(&mut engine, &settle, p.relax_s)?;
     stage(&mut engine, &shear_mu, p.relax_s)?;
     if !scene.cover.blades {

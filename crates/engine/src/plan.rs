@@ -115,6 +115,7 @@ pub fn model_spec(scene: &Scene, friction: bool, drive: Option<&Scene>) -> Model
     };
     ModelSpec {
         law,
+        limit_damping: c.limit_damping,
         friction: if friction && c.friction > 0.0 { Some(c.friction) } else { None },
         cohesion: scene.cohesion.enabled.then_some(PaperCohesion {
             k: scene.cohesion.k_g_cm_s2,
@@ -208,8 +209,11 @@ pub fn preflight(scene: &Scene, steps: Option<u64>) -> Preflight {
         ),
         fix: format!(
             "lower cell.gravity_cm_s2 to at most {:.3} (the `paper` preset uses 1), or raise the \
-             stiffness (contact.paper.young_g_cm_s2 or contact.hooke.kn_g_s2) by a factor {:.0} or more; \
-             scaling k_n and K_c by s at fixed g equals the reduced-gravity run with time rescaled by √s",
+             stiffness (contact.paper.young_g_cm_s2 or contact.hooke.kn_g_s2) by a factor s = {:.0} or more; \
+             that is the run at g/s with time rescaled by √s only if every stiffness scales by s \
+             (k_t, drive.kc_g_s2 and cohesion.k_g_cm_s2 too) and every damping coefficient by √s \
+             (contact.paper.gamma_cm_s, contact.hooke.gamma_n_per_s and gamma_t_per_s), with rates \
+             ×√s and times ÷√s (PHYSICS.md §4); stiffness alone lowers the damping ratio by √s",
             g * limit / overlap_hex,
             (overlap_hex / limit).ceil(),
         ),

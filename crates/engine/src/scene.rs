@@ -17,6 +17,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("paper", include_str!("../presets/paper.toml")),
     ("paper-literal", include_str!("../presets/paper-literal.toml")),
     ("anchor", include_str!("../presets/anchor.toml")),
+    ("paper-bond", include_str!("../presets/paper-bond.toml")),
 ];
 
 /// A fully resolved scene: every field present, every unit CGS.
@@ -80,6 +81,9 @@ pub struct ContactSpec {
     pub friction: f64,
     /// Mobile disks rotate (I = m r²/2).
     pub rotation: bool,
+    /// LAMMPS `limit_damping`: a separating contact whose dashpot outweighs its spring carries
+    /// no normal force instead of pulling (the bond of `cohesion` still pulls).
+    pub limit_damping: bool,
     pub paper: PaperLawSpec,
     pub hooke: HookeLawSpec,
 }

@@ -344,14 +344,18 @@ fn the_guard_stops_an_impact_that_overlaps_beyond_d_over_4() {
     let m = model(anchor_hooke(), Coulomb { mu: 0.5 }, NoCohesion, Spin, NoGravity, still());
     let err = e.run(&m, 1000, u64::MAX, &mut NullSink).unwrap_err();
     match &err {
-        slipmap_engine::RunError::Overlap { i, j, overlap_d, step, time_s } => {
+        slipmap_engine::RunError::Overlap { i, j, overlap_d, step, time_s, overloads } => {
             assert_eq!((*i, *j), (0, 1));
+            // Still closing at ~0.84 of 6 cm/s: an impact between two grains.
+            assert_eq!(overloads.len(), 1);
+            assert_eq!(overloads[0].kind, slipmap_engine::PairKind::GrainGrain);
+            assert!(overloads[0].impact && overloads[0].approach_cm_s > 3.0, "{overloads:?}");
             assert!(*overlap_d > 0.25 && *overlap_d < 0.3, "stopped at the first step past the bound: {overlap_d}");
             assert!(*step > 0 && (*time_s - *step as f64 * 9.7e-5).abs() < 1e-12);
         }
         other => panic!("expected an overlap error, got {other:?}"),
     }
-    assert!(err.to_string().contains("disks 0 and 1"));
+    assert!(err.to_string().contains("disks 0 and 1 (grain-grain, an impact)"), "{err}");
 }
 
 #[test]
@@ -440,4 +444,179 @@ fn every_instruction_set_gives_the_same_bytes() {
         }
     }
     eprintln!("compared {compared} vector builds with the baseline");
+}
+
+/// A hand-rolled velocity Verlet over the mobile disks around the engine's pair kernel, so a test
+/// can add an external force and look at each pair's spring before and after the kernel.
+struct Bench<L, F, C, Ro> {
+    w: World,
+    nl: NeighborList,
+    block: Box<slipmap_engine::contact::Block>,
+    m: slipmap_engine::law::Model<L, F, C, Ro, NoGravity, ConstantVelocity>,
+    dt: f64,
+}
+
+impl<L: ContactLaw, F: Friction, C: Cohesion, Ro: Rotation> Bench<L, F, C, Ro> {
+    fn new(disks: &[Disk], len: f64, law: L, f: F, c: C, r: Ro, dt: f64) -> Self {
+        let w = World::new(len, disks, 1.0);
+        let mut nl = NeighborList::new(0.2 * D, 0.1 * D);
+        nl.rebuild(&w).unwrap();
+        let mut b = Bench { w, nl, block: Default::default(), m: model(law, f, c, r, NoGravity, still()), dt };
+        b.forces();
+        b
+    }
+    fn forces(&mut self) {
+        if self.nl.needs_rebuild(&self.w) {
+            self.nl.rebuild(&self.w).unwrap();
+        }
+        slipmap_engine::contact::contacts(&mut self.w, &mut self.nl, &mut self.block, &self.m, self.dt);
+    }
+    /// One step with an external force `ext` on disk 0; `held` disks do not move.
+    fn step(&mut self, ext: (f64, f64), held: usize) {
+        let h = 0.5 * self.dt;
+        let n = self.w.n_mobile - held;
+        let kick = |w: &mut World, ext: (f64, f64)| {
+            for i in 0..n {
+                let (ex, ey) = if i == 0 { ext } else { (0.0, 0.0) };
+                w.vx[i] += (w.fx[i] + ex) * w.inv_mass[i] * h;
+                w.vy[i] += (w.fy[i] + ey) * w.inv_mass[i] * h;
+                if Ro::ON {
+                    w.omega[i] += w.torque[i] / (0.5 * w.mass[i] * w.radius[i] * w.radius[i]) * h;
+                }
+            }
+        };
+        kick(&mut self.w, ext);
+        for i in 0..n {
+            self.w.x[i] = (self.w.x[i] + self.w.vx[i] * self.dt).rem_euclid(self.w.length);
+            self.w.y[i] += self.w.vy[i] * self.dt;
+        }
+        self.forces();
+        kick(&mut self.w, ext);
+    }
+}
+
+/// Equilibrium overlap of a bonded `hooke` pair with no load: k_n δ = F_coh(d̄ − δ) (eq. 6).
+fn bonded_equilibrium(kn: f64, coh: &PaperCohesion) -> f64 {
+    let mut delta = 0.0;
+    for _ in 0..100 {
+        delta = coh.force(D - delta, D, 0.1 * D) / kn;
+    }
+    delta
+}
+
+#[test]
+fn cohesion_friction_cap() {
+    // (a) A bonded grain resting against a held one (the normal along x), loaded along y. The
+    // contact carries F_el = k_n δ = F_coh; the cap is μ (F_el + F_coh) (PHYSICS.md §2.5, LAMMPS
+    // DMT): below it the grain holds, above it it slides. Before the fix the cap was μ|F_el − F_coh| ≈ 0.
+    let law = anchor_hooke();
+    let coh = PaperCohesion { k: 300.0, range_fraction: 0.1 };
+    let mu = 0.5;
+    let delta = bonded_equilibrium(law.kn, &coh);
+    let cap = mu * (law.kn * delta + coh.force(D - delta, D, 0.1 * D));
+    assert!(cap > 0.2, "the bond must make a real cap: {cap} dyn");
+    let slide = |fraction: f64| -> (f64, bool) {
+        let held = Disk { mass: 1e9, ..disk(DiskKind::Mobile, 0.5, 0.5, 0.0, 0.0) };
+        let pair = [disk(DiskKind::Mobile, 0.5 + D - delta, 0.5, 0.0, 0.0), held];
+        let mut b = Bench::new(&pair, 1.0, law, Coulomb { mu }, coh, NoSpin, 4.8537e-3 / 50.0);
+        // The load rises over 0.3 s (12 periods of the tangential spring), so its overshoot
+        // does not test the cap dynamically; then it is held for 1.6 s.
+        for k in 0..20_000 {
+            let ramp = (k as f64 * b.dt / 0.3).min(1.0);
+            b.step((0.0, -fraction * cap * ramp), 1);
+        }
+        ((b.w.y[0] - 0.5).abs() / D, b.nl.bonded.iter().any(|&x| x))
+    };
+    let ((held, bonded), (slid, _)) = (slide(0.9), slide(1.1));
+    assert!(bonded, "the held pair stays bonded");
+    // Held: only the tangential spring's stretch, 0.9 cap / k_t ≈ 0.07 d.
+    assert!(held < 0.1, "at 0.9 of the cap the grain moved {held} d: it should hold");
+    assert!(slid > 1.0, "at 1.1 of the cap the grain moved {slid} d: it should slide");
+
+    // (b) Friction never does positive work on the slip: for every touching pair, the tangential
+    // force f_t = −(k_t s + c_t v_t) (after the cap) times the slip the cap removed from the
+    // spring, s_trial − s, is ≤ 0. A cohesive, frictional, rotating, damped gas.
+    let (disks, len) = gas(100, 21, 0.5);
+    let mut b = Bench::new(&disks, len, law, Coulomb { mu }, coh, Spin, 4.8537e-3 / 50.0);
+    let (mut slips, mut worst) = (0u64, 0.0f64);
+    for _ in 0..6000 {
+        // The kernel's inputs for each pair, the step's first half-kick and drift done by hand.
+        let h = 0.5 * b.dt;
+        let n = b.w.n_mobile;
+        for i in 0..n {
+            b.w.vx[i] += b.w.fx[i] * b.w.inv_mass[i] * h;
+            b.w.vy[i] += b.w.fy[i] * b.w.inv_mass[i] * h;
+            b.w.omega[i] += b.w.torque[i] / (0.5 * M * R * R) * h;
+            b.w.x[i] = (b.w.x[i] + b.w.vx[i] * b.dt).rem_euclid(len);
+            b.w.y[i] += b.w.vy[i] * b.dt;
+        }
+        if b.nl.needs_rebuild(&b.w) {
+            b.nl.rebuild(&b.w).unwrap();
+        }
+        let before: Vec<(f64, f64)> = b.nl.shear_x.iter().copied().zip(b.nl.shear_y.iter().copied()).collect();
+        slipmap_engine::contact::contacts(&mut b.w, &mut b.nl, &mut b.block, &b.m, b.dt);
+        let w = &b.w;
+        for k in 0..b.nl.len() {
+            let (i, j) = (b.nl.pi[k] as usize, b.nl.pj[k] as usize);
+            let (dx, dy) = (w.wrap_dx(w.x[i] - w.x[j]), w.y[i] - w.y[j]);
+            let r = (dx * dx + dy * dy).sqrt();
+            let rsum = w.radius[i] + w.radius[j];
+            if r >= rsum {
+                continue;
+            }
+            let rinv = 1.0 / r;
+            let (nx, ny) = (dx * rinv, dy * rinv);
+            let (dvx, dvy) = (w.vx[i] - w.vx[j], w.vy[i] - w.vy[j]);
+            let vn = dvx * nx + dvy * ny;
+            let wr = w.radius[i] * w.omega[i] + w.radius[j] * w.omega[j];
+            let (vtx, vty) = (dvx - vn * nx + ny * wr, dvy - vn * ny - nx * wr);
+            let (mut tx, mut ty) = (before[k].0 + vtx * b.dt, before[k].1 + vty * b.dt);
+            let rsht = tx * nx + ty * ny;
+            (tx, ty) = (tx - rsht * nx, ty - rsht * ny);
+            let (sx, sy) = (b.nl.shear_x[k], b.nl.shear_y[k]);
+            let meff = b.nl.meff[k];
+            let (kt, ct) = law.tangential(r, rsum, meff);
+            let (ftx, fty) = (-(kt * sx + ct * vtx), -(kt * sy + ct * vty));
+            let slip = ((tx - sx), (ty - sy));
+            // A slip, not the round-off of this reconstruction: more than 1e-6 of the spring.
+            if slip.0.abs() + slip.1.abs() > 1e-6 * (tx.abs() + ty.abs()) && ftx.hypot(fty) > 0.0 {
+                slips += 1;
+                let power = (ftx * slip.0 + fty * slip.1) / b.dt;
+                let c = power / (ftx.hypot(fty) * slip.0.hypot(slip.1) / b.dt);
+                worst = worst.max(c);
+            }
+        }
+        for i in 0..n {
+            b.w.vx[i] += b.w.fx[i] * b.w.inv_mass[i] * h;
+            b.w.vy[i] += b.w.fy[i] * b.w.inv_mass[i] * h;
+            b.w.omega[i] += b.w.torque[i] / (0.5 * M * R * R) * h;
+        }
+    }
+    assert!(slips > 100, "the run must slide: {slips} sliding contact-steps");
+    assert!(worst <= 1e-9, "friction did positive work on the slip: cos(f_t, slip) = {worst}");
+}
+
+#[test]
+fn limit_damping_keeps_a_separating_overdamped_contact_from_pulling() {
+    // The paper's law is overdamped (ζ ≈ 1.34): two grains flying apart from an overlap feel
+    // spring − dashpot < 0, a pull, unless limit_damping floors the contact force at 0 (LAMMPS).
+    use slipmap_engine::law::LimitDamping;
+    let law = PaperLaw { young: 14640.0, gamma: 70.0, kt_over_kn: 2.0 / 7.0, gamma_t_over_gamma_n: 0.5 };
+    let pair = |v: f64| [disk(DiskKind::Mobile, 0.5 - 0.0099, 0.5, -v, 0.0), disk(DiskKind::Mobile, 0.5 + 0.0099, 0.5, v, 0.0)];
+    let fx0 = |p: &[Disk; 2], limited: bool| -> f64 {
+        if limited {
+            Bench::new(p, 1.0, LimitDamping(law), Frictionless, NoCohesion, NoSpin, 1e-4).w.fx[0]
+        } else {
+            Bench::new(p, 1.0, law, Frictionless, NoCohesion, NoSpin, 1e-4).w.fx[0]
+        }
+    };
+    // Separating fast: as written, disk 0 (on the left) is pulled to the right (+x).
+    let sep = pair(1.0);
+    assert!(fx0(&sep, false) > 0.0, "eq. 1 as written pulls a fast-separating contact");
+    assert_eq!(fx0(&sep, true), 0.0, "limit_damping: no pull");
+    // Approaching, or separating slowly, nothing changes, to the bit.
+    for p in [pair(-1.0), pair(1e-4)] {
+        assert!(fx0(&p, false) < 0.0);
+        assert_eq!(fx0(&p, false).to_bits(), fx0(&p, true).to_bits());
+    }
 }

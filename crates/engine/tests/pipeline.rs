@@ -99,7 +99,8 @@ fn paper_literal_is_refused_with_the_numbers_and_the_fix() {
     assert!(t.elapsed().as_secs_f64() < 0.1);
     let msg = err.to_string();
     // PHYSICS.md §3: 5.3 d in a column, 3.1 d hexagonal.
-    for needle in ["3.07 d", "5.32 d", "d/4", "62.2", "gravity_cm_s2"] {
+    // The reduced-gravity advice names every constant that must scale (PHYSICS.md §4).
+    for needle in ["3.07 d", "5.32 d", "d/4", "62.2", "gravity_cm_s2", "cohesion.k_g_cm_s2", "gamma_cm_s", "by √s"] {
         assert!(msg.contains(needle), "missing {needle:?} in: {msg}");
     }
 }
@@ -144,4 +145,70 @@ fn kc_accepts_any_positive_number_or_inf() {
         let s = Scene::from_toml_str(&format!("[drive]\nkc_g_s2 = {v}\n"), "k.toml").unwrap();
         assert_eq!(s.drive.kc_g_s2, want, "{v}");
     }
+}
+
+#[test]
+fn scaled_twin_at_hundred_times_the_stiffness_is_the_same_run_in_rescaled_time() {
+    // PHYSICS.md §4: every stiffness (Y, K_c, K) × s and every damping (γ, and the preparation's
+    // viscous drag) × √s at g × s is the same run with time ÷ √s and forces × s. s = 100, with
+    // cohesion, friction and rotation, spring drive: the signals agree to round-off.
+    let base = ["cohesion.enabled=true", "drive.kc_g_s2=10.0", "drive.rate_d_s=2.0", "numerics.sample_every_steps=20"];
+    let a = small(&base);
+    let mut twin_sets: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+    twin_sets.extend(
+        [
+            "cell.gravity_cm_s2=100.0",
+            "contact.paper.young_g_cm_s2=1464000.0",
+            "contact.paper.gamma_cm_s=700.0",
+            "cohesion.k_g_cm_s2=30000.0",
+            "drive.kc_g_s2=1000.0",
+            "drive.rate_d_s=20.0",
+            "packing.settle_s=0.04",
+            "packing.relax_s=0.01",
+            "packing.cover_settle_s=0.02",
+            "packing.viscous_g_s=0.05",
+            "packing.initial_speed_cm_s=0.707",
+            "run.duration_s=0.03",
+        ]
+        .map(String::from),
+    );
+    let b = small(&twin_sets);
+    let run = |scene: &Scene| {
+        let plan = Plan::new(scene, None).unwrap();
+        let mut sig = slipmap_engine::SignalBuffer::default();
+        shear(&plan, &prepare(&plan).unwrap(), &mut sig).unwrap();
+        (plan.preflight, sig.rows)
+    };
+    let ((pa, ra), (pb, rb)) = (run(&a), run(&b));
+    assert_eq!((pa.prepare_steps, pa.shear_steps), (pb.prepare_steps, pb.shear_steps));
+    assert!((pb.dt_s * 10.0 / pa.dt_s - 1.0).abs() < 1e-14);
+    assert_eq!(ra.len(), rb.len());
+    assert!(ra.len() > 100);
+    let scale = ra.iter().map(|r| r.f_res_dyn.abs()).fold(0.0, f64::max);
+    assert!(scale > 1e-3, "the run must load the cover: max |F_res| {scale} dyn");
+    let mut worst = 0.0f64;
+    for (x, y) in ra.iter().zip(&rb) {
+        assert!((x.t_s - 10.0 * y.t_s).abs() <= 1e-12 * x.t_s, "t {} vs {}", x.t_s, 10.0 * y.t_s);
+        worst = worst.max((x.f_res_dyn - y.f_res_dyn / 100.0).abs() / scale);
+        worst = worst.max((x.f_spring_dyn - y.f_spring_dyn / 100.0).abs() / scale);
+        worst = worst.max((x.x_cover_cm - y.x_cover_cm).abs() / 0.02);
+        worst = worst.max((x.y_cover_cm - y.y_cover_cm).abs() / 0.02);
+    }
+    eprintln!("scaled twin: largest difference {worst:e} (of the largest |F_res|, or of d)");
+    assert!(worst < 1e-9, "the scaled twin differs by {worst:e}");
+}
+
+#[test]
+fn paper_bond_keeps_the_papers_bond_number_and_nothing_else_changes() {
+    // PHYSICS.md §4: Bo = F_coh/(m g) with F_coh = 2 K d² (eq. 6 at touching). `paper-bond` keeps
+    // the literal Bo at g = 1 by scaling K with g; `paper` keeps K (so K/Y) and has Bo 981× larger.
+    let bond = |s: &Scene| 2.0 * s.cohesion.k_g_cm_s2 * s.cell.diameter_cm.powi(2) / (s.cell.disk_mass_g * s.cell.gravity_cm_s2);
+    let (literal, paper, pb) = (Scene::preset("paper-literal").unwrap(), Scene::preset("paper").unwrap(), Scene::preset("paper-bond").unwrap());
+    assert!((bond(&pb) / bond(&literal) - 1.0).abs() < 1e-12, "Bo {} vs the paper's {}", bond(&pb), bond(&literal));
+    assert!((bond(&literal) - 0.0887).abs() < 1e-3);
+    assert!((bond(&paper) / bond(&literal) - 981.0).abs() < 1e-9);
+    assert_eq!(pb.cohesion.k_g_cm_s2, 300.0 / 981.0);
+    let mut same = pb.clone();
+    same.cohesion.k_g_cm_s2 = paper.cohesion.k_g_cm_s2;
+    assert_eq!(same, paper, "only K differs from `paper`");
 }
