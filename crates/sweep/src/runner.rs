@@ -44,6 +44,9 @@ pub struct CellRecord {
     pub stopped_early: bool,
     pub wall_s: f64,
     pub max_overlap_d: f64,
+    /// When the guard stopped the cell: which pair kinds overloaded and how.
+    #[serde(default)]
+    pub guard: Option<GuardStop>,
     /// Cover height change over the classified part (d): a packing that compacts is not stationary.
     pub cover_drift_d: f64,
     /// The classifier reports (JSON schema slipmap-classify/1).
@@ -51,6 +54,32 @@ pub struct CellRecord {
     pub report_spring: serde_json::Value,
     /// The resolved scene (TOML).
     pub scene: String,
+}
+
+/// What the overlap guard saw when it stopped a cell (`slipmap_engine::Overload`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct GuardStop {
+    /// Kinds of the pairs beyond d/4, sorted: "grain-grain", "grain-blade", "grain-cover", "grain-bottom".
+    pub pair_kinds: Vec<String>,
+    /// "impact" or "slow", of the worst pair (see `Overload::impact`).
+    pub overload: String,
+    /// The worst pair's approach speed (cm/s, > 0 closing).
+    pub approach_cm_s: f64,
+}
+
+impl GuardStop {
+    fn of(e: &slipmap_engine::RunError) -> Option<GuardStop> {
+        let slipmap_engine::RunError::Overlap { overloads, .. } = e else { return None };
+        let worst = overloads.first()?;
+        let mut kinds: Vec<_> = overloads.iter().map(|o| o.kind).collect();
+        kinds.sort();
+        kinds.dedup();
+        Some(GuardStop {
+            pair_kinds: kinds.iter().map(|k| k.name().to_string()).collect(),
+            overload: if worst.impact { "impact" } else { "slow" }.into(),
+            approach_cm_s: worst.approach_cm_s,
+        })
+    }
 }
 
 pub mod kc_serde {
@@ -279,6 +308,7 @@ pub fn run_cell(cell: &Cell, sweep: &str, layout: &Layout, packings: &Packings) 
         stopped_early: stop.stopped,
         wall_s: t0.elapsed().as_secs_f64(),
         max_overlap_d: overlap,
+        guard: outcome.as_ref().err().and_then(GuardStop::of),
         cover_drift_d: if y.len() > 1 { (y[y.len() - 1] - y[0]) / d } else { 0.0 },
         report_grains: jg,
         report_spring: js,
