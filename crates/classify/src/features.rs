@@ -1,25 +1,54 @@
-//! The measurements behind a label (METHODS.md §1–3): denoising, noise floor, slip events,
-//! the spectrum against a red-noise background, cycle shapes and stage curvature.
+//! The measurements behind a label (METHODS.md §1–3, §7): denoising, noise floor, candidate drops
+//! and main slips, periodicity from the autocorrelation, cycle shapes (folded at the period or cut
+//! at main slips) and stick-stage curvature.
 //! Every feature is scale-free: it does not change if time or force are multiplied by a constant.
 
 use rustfft::{num_complex::Complex, FftPlanner};
 use serde::Serialize;
 
-use crate::Thresholds;
 
 /// Running median over `2 * half + 1` samples (edges use the available window): removes the
 /// impulsive spikes of real recordings, where a MAD filter fails on quantised data (METHODS §3).
+/// The window is kept sorted: each step replaces the outgoing sample by the incoming one and moves
+/// it into place.
 pub fn running_median(x: &[f64], half: usize) -> Vec<f64> {
     let n = x.len();
+    if half == 0 || n <= 2 * half + 1 {
+        return (0..n)
+            .map(|i| {
+                let mut w = x[i.saturating_sub(half)..(i + half + 1).min(n)].to_vec();
+                median(&mut w)
+            })
+            .collect();
+    }
     let mut out = Vec::with_capacity(n);
-    let mut win: Vec<f64> = Vec::with_capacity(2 * half + 1);
-    for i in 0..n {
-        let (a, b) = (i.saturating_sub(half), (i + half + 1).min(n));
-        win.clear();
-        win.extend_from_slice(&x[a..b]);
-        let m = win.len() / 2;
-        win.select_nth_unstable_by(m, |p, q| p.total_cmp(q));
-        out.push(win[m]);
+    let width = 2 * half + 1;
+    // Leading edge: growing windows.
+    for i in 0..half {
+        let mut w = x[..i + half + 1].to_vec();
+        out.push(median(&mut w));
+    }
+    let mut win: Vec<f64> = x[..width].to_vec();
+    win.sort_unstable_by(|a, b| a.total_cmp(b));
+    out.push(win[half]);
+    for i in half + 1..n - half {
+        let (old, new) = (x[i - half - 1], x[i + half]);
+        let mut k = win.iter().position(|w| w.to_bits() == old.to_bits()).unwrap_or(0);
+        win[k] = new;
+        while k > 0 && win[k - 1].total_cmp(&win[k]).is_gt() {
+            win.swap(k - 1, k);
+            k -= 1;
+        }
+        while k + 1 < width && win[k + 1].total_cmp(&win[k]).is_lt() {
+            win.swap(k + 1, k);
+            k += 1;
+        }
+        out.push(win[half]);
+    }
+    // Trailing edge: shrinking windows.
+    for i in n - half..n {
+        let mut w = x[i - half..].to_vec();
+        out.push(median(&mut w));
     }
     out
 }
@@ -34,21 +63,28 @@ pub fn median(v: &mut [f64]) -> f64 {
     v[m]
 }
 
-/// White-noise level of a denoised signal from its second differences (insensitive to linear
-/// loading ramps): σ = 1.4826 MAD(Δ²x)/√6, floored at half the smallest non-zero step (the
-/// quantisation of an ADC record) and at 1e-4 of the 5–95 % range.
+/// White-noise level of a signal from its second differences (insensitive to linear loading
+/// ramps): σ = 1.4826 MAD(Δ²x)/√6, floored at half the smallest non-zero step (the quantisation of
+/// an ADC record) and at 1e-4 of the full range. Long records take the MAD over every k-th second
+/// difference (at most 2¹⁸ of them), which estimates it as well.
 pub fn noise_floor(x: &[f64]) -> f64 {
-    let mut d2: Vec<f64> = x.windows(3).map(|w| (w[2] - 2.0 * w[1] + w[0]).abs()).collect();
+    let stride = (x.len() >> 18).max(1);
+    let mut d2: Vec<f64> = x.windows(3).step_by(stride).map(|w| (w[2] - 2.0 * w[1] + w[0]).abs()).collect();
     let sigma = 1.4826 * median(&mut d2) / 6f64.sqrt();
-    let q = x
-        .windows(2)
-        .map(|w| (w[1] - w[0]).abs())
-        .filter(|d| *d > 0.0)
-        .fold(f64::INFINITY, f64::min);
-    let mut s: Vec<f64> = x.to_vec();
-    s.sort_unstable_by(|a, b| a.total_cmp(b));
-    let range = s[s.len() * 95 / 100] - s[s.len() * 5 / 100];
+    let (mut q, mut lo, mut hi) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for w in x.windows(2) {
+        let d = (w[1] - w[0]).abs();
+        if d > 0.0 && d < q {
+            q = d;
+        }
+    }
+    for &v in x {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
     let q = if q.is_finite() { 0.5 * q } else { 0.0 };
+    let range = if hi > lo { hi - lo } else { 0.0 };
+    let sigma = if sigma.is_finite() { sigma } else { 0.0 };
     sigma.max(q).max(1e-4 * range).max(f64::MIN_POSITIVE)
 }
 
@@ -90,111 +126,6 @@ pub fn events(x: &[f64], h: f64) -> Vec<Event> {
     out
 }
 
-/// Spectral judgement inputs: the Welch PSD's strongest peak against an AR(1) (red-noise) fit.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Spectrum {
-    /// Peak frequency, in cycles per sample · (1/dt) — i.e. Hz if time is in seconds.
-    pub peak_frequency: f64,
-    /// PSD / AR(1) background at the peak (dimensionless).
-    pub prominence: f64,
-    /// Share of the variance within the peak's half-power width (0–1).
-    pub share: f64,
-    /// Q = f_peak / FWHM.
-    pub q: f64,
-    /// Periods of the peak frequency held by the record.
-    pub periods_in_record: f64,
-    /// Frequencies (as peak_frequency) and PSD, for the plot.
-    #[serde(skip)]
-    pub freqs: Vec<f64>,
-    #[serde(skip)]
-    pub psd: Vec<f64>,
-    #[serde(skip)]
-    pub background: Vec<f64>,
-}
-
-/// Welch periodogram (Hann, 50 % overlap, `segments` segments) of x, and its peak against the
-/// AR(1) spectrum with the same lag-1 autocorrelation and total power (Fisher's g fails against
-/// red noise, METHODS §2).
-pub fn spectrum(x: &[f64], dt: f64, segments: usize) -> Spectrum {
-    let n = x.len();
-    let mean = x.iter().sum::<f64>() / n as f64;
-    let len = (2 * n / (segments + 1)).max(16).min(n);
-    let step = (len / 2).max(1);
-    let hann: Vec<f64> = (0..len).map(|k| 0.5 - 0.5 * (2.0 * std::f64::consts::PI * k as f64 / len as f64).cos()).collect();
-    let fft = FftPlanner::new().plan_fft_forward(len);
-    let mut psd = vec![0.0; len / 2 + 1];
-    let mut buf = vec![Complex::new(0.0, 0.0); len];
-    let mut count = 0;
-    let mut start = 0;
-    while start + len <= n {
-        for k in 0..len {
-            buf[k] = Complex::new((x[start + k] - mean) * hann[k], 0.0);
-        }
-        fft.process(&mut buf);
-        for (k, p) in psd.iter_mut().enumerate() {
-            *p += buf[k].norm_sqr();
-        }
-        count += 1;
-        start += step;
-    }
-    for p in &mut psd {
-        *p /= count.max(1) as f64;
-    }
-    // AR(1) background with the same lag-1 autocorrelation, scaled to the same total power.
-    let (mut c0, mut c1) = (0.0, 0.0);
-    for k in 0..n {
-        let a = x[k] - mean;
-        c0 += a * a;
-        if k + 1 < n {
-            c1 += a * (x[k + 1] - mean);
-        }
-    }
-    let rho = if c0 > 0.0 { (c1 / c0).clamp(-0.999999, 0.999999) } else { 0.0 };
-    let mut bg: Vec<f64> = (0..psd.len())
-        .map(|k| {
-            let w = 2.0 * std::f64::consts::PI * k as f64 / len as f64;
-            (1.0 - rho * rho) / (1.0 - 2.0 * rho * w.cos() + rho * rho)
-        })
-        .collect();
-    let total: f64 = psd.iter().skip(1).sum();
-    let total_bg: f64 = bg.iter().skip(1).sum();
-    for b in &mut bg {
-        *b *= total / total_bg.max(f64::MIN_POSITIVE);
-    }
-    // Peak: largest ratio over the bins above the lowest two (a peak in the first bins is a trend).
-    let (mut kp, mut best) = (2.min(psd.len() - 1), 0.0);
-    for k in 2..psd.len() {
-        let r = psd[k] / bg[k].max(f64::MIN_POSITIVE);
-        if r > best {
-            best = r;
-            kp = k;
-        }
-    }
-    let half = 0.5 * psd[kp];
-    let mut lo = kp;
-    while lo > 1 && psd[lo - 1] > half {
-        lo -= 1;
-    }
-    let mut hi = kp;
-    while hi + 1 < psd.len() && psd[hi + 1] > half {
-        hi += 1;
-    }
-    let share = psd[lo..=hi].iter().sum::<f64>() / total.max(f64::MIN_POSITIVE);
-    let df = 1.0 / (len as f64 * dt);
-    let fwhm = ((hi - lo + 1) as f64) * df;
-    let f_peak = kp as f64 * df;
-    Spectrum {
-        peak_frequency: f_peak,
-        prominence: best,
-        share,
-        q: f_peak / fwhm,
-        periods_in_record: f_peak * n as f64 * dt,
-        freqs: (0..psd.len()).map(|k| k as f64 * df).collect(),
-        psd,
-        background: bg,
-    }
-}
-
 /// Coefficient of variation of the intervals between successive event peaks.
 pub fn interval_cv(ev: &[Event]) -> f64 {
     let iv: Vec<f64> = ev.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
@@ -214,14 +145,21 @@ pub fn cv(v: &[f64]) -> f64 {
 const STICK_POINTS: usize = 32;
 const SLIP_POINTS: usize = 16;
 
-/// One cycle's normalised shape: its stick stage (previous trough → peak) and its slip stage
-/// (peak → trough), each rescaled to unit duration and unit amplitude separately (so a regular
-/// shape stays regular when waiting times vary, METHODS §7), resampled and concatenated.
+/// One cycle's normalised shape: its stick stage (from the last time the force is within 10 % of
+/// the rise above the previous trough, so a ringing after that slip is left out, as in
+/// [`fit_stick`]) to the peak, and its slip stage (peak → trough), each rescaled to unit duration
+/// and unit amplitude separately (so a regular shape stays regular when waiting times vary,
+/// METHODS §7), resampled and concatenated.
 pub fn cycle_shapes(x: &[f64], ev: &[Event]) -> Vec<Vec<f64>> {
     let mut out = Vec::new();
     for w in ev.windows(2) {
         let (a, p, b) = (w[0].trough, w[1].peak, w[1].trough);
         if p <= a + 1 || b <= p {
+            continue;
+        }
+        let low = x[a] + 0.1 * (x[p] - x[a]);
+        let a = (a..p).rev().find(|&k| x[k] <= low).unwrap_or(a);
+        if p <= a + 1 {
             continue;
         }
         let mut shape = resample_unit(&x[a..=p], STICK_POINTS);
@@ -262,9 +200,12 @@ pub fn shape_distances(shapes: &[Vec<f64>]) -> Vec<f64> {
         .collect()
 }
 
-/// Curvature of one stage: fit a line and a cubic (a symmetric S-shaped slip has no quadratic
-/// term, METHODS §7) against normalised time; curved when ΔBIC = n ln(RSS₁/RSS₃) − 2 ln n is
-/// above `bic` and the cubic departs from the line by more than `effect` of the stage amplitude.
+/// Curvature of one stick (loading) stage, fitted between the last time the force is below 10 %
+/// of the stage's rise and the first time it reaches 90 % of it (so a ringing after the previous
+/// slip and the rounding just before the next one are not taken for curvature, METHODS §7): a
+/// line and a cubic against normalised time (a symmetric S-shape has no quadratic term). Curved
+/// (in the decision) when ΔBIC = n ln(RSS₁/RSS₃) − 2 ln n and the cubic's largest departure from
+/// the line, as a fraction of the stage's rise, are both above their thresholds.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct StageFit {
     pub start: usize,
@@ -272,44 +213,64 @@ pub struct StageFit {
     pub delta_bic: f64,
     /// max |cubic − line| / stage amplitude.
     pub effect: f64,
-    /// Sign of the bend: +1 when the cubic runs above the line a quarter into the stage (for a
-    /// rising stage: saturating loading), −1 below, relative to the stage's direction.
+    /// Sign of the bend: +1 when a quadratic fit is concave (saturating loading), −1 convex.
     pub bend: f64,
+    /// Set by the decision: both ΔBIC and effect above their thresholds.
     pub curved: bool,
-    /// Line: f = a + b u; cubic coefficients c0..c3, u ∈ [0, 1] over the stage.
+    /// Line: f = a + b u; cubic coefficients c0..c3, u ∈ [0, 1] over the fitted part.
     pub line: [f64; 2],
     pub cubic: [f64; 4],
 }
 
-pub fn fit_stage(x: &[f64], start: usize, end: usize, th: &Thresholds) -> Option<StageFit> {
-    // The running median flattens the corners at each end over its half width: trim them.
-    let (start, end) = (start + th.median_half, end.saturating_sub(th.median_half));
-    if end <= start {
+/// Most points a stage is fitted on.
+const FIT_POINTS: usize = 256;
+
+/// Fewest samples a fitted stick stage needs.
+pub const MIN_STAGE_SAMPLES: usize = 10;
+
+/// Fit the stick stage from the trough at `trough` to the peak at `peak` (see [`StageFit`]).
+pub fn fit_stick(x: &[f64], trough: usize, peak: usize) -> Option<StageFit> {
+    if peak <= trough + 2 {
         return None;
     }
+    let (lo, hi) = (x[trough], x[peak]);
+    let rise = hi - lo;
+    if rise <= 0.0 {
+        return None;
+    }
+    let low = lo + 0.1 * rise;
+    let start = (trough..=peak).rev().find(|&k| x[k] <= low).unwrap_or(trough);
+    let high = lo + 0.9 * rise;
+    let end = (start..=peak).find(|&k| x[k] >= high).unwrap_or(peak);
     let n = end + 1 - start;
-    if n < 10 {
+    if end <= start || n < MIN_STAGE_SAMPLES {
         return None;
     }
-    let seg = &x[start..=end];
+    // Long stages are fitted on at most FIT_POINTS evenly strided samples (the fit's cost is per
+    // point; the departure from a line is measured as well on 256 points as on 10⁴).
+    let stride = n.div_ceil(FIT_POINTS);
+    let seg: Vec<f64> = x[start..=end].iter().step_by(stride).copied().collect();
+    let n = seg.len();
     let us: Vec<f64> = (0..n).map(|k| k as f64 / (n - 1) as f64).collect();
+    let seg = &seg[..];
     let line = lstsq::<2>(&us, seg)?;
     let cubic = lstsq::<4>(&us, seg)?;
     let eval = |c: &[f64], u: f64| c.iter().rev().fold(0.0, |acc, &ci| acc * u + ci);
     let rss = |c: &[f64]| us.iter().zip(seg).map(|(&u, &y)| (y - eval(c, u)).powi(2)).sum::<f64>();
     let (r1, r3) = (rss(&line), rss(&cubic).max(f64::MIN_POSITIVE));
     let delta_bic = n as f64 * (r1 / r3).max(1.0).ln() - 2.0 * (n as f64).ln();
-    let (lo, hi) = seg.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-    let amp = (hi - lo).max(f64::MIN_POSITIVE);
-    let effect = us.iter().map(|&u| (eval(&cubic, u) - eval(&line, u)).abs()).fold(0.0, f64::max) / amp;
-    let bend = ((eval(&cubic, 0.25) - eval(&line, 0.25)) * line[1].signum()).signum();
+    let effect = us.iter().map(|&u| (eval(&cubic, u) - eval(&line, u)).abs()).fold(0.0, f64::max) / rise;
+    // The bend's sign from a quadratic fit (concave, i.e. saturating, is +1): symmetric about the
+    // middle of the stage, so the selection of the fitted part (it starts just after the force
+    // leaves the 10 % level, and ends as it reaches 90 %) does not favour either sign.
+    let bend = -lstsq::<3>(&us, seg)?[2].signum();
     Some(StageFit {
         start,
         end,
         delta_bic,
         effect,
         bend,
-        curved: delta_bic > th.curvature_bic && effect > th.curvature_effect,
+        curved: false,
         line: [line[0], line[1]],
         cubic: [cubic[0], cubic[1], cubic[2], cubic[3]],
     })
@@ -376,4 +337,247 @@ pub fn grouped(shapes: &[Vec<f64>], intervals: &[f64], min_groups: usize) -> (us
         }
     }
     best
+}
+
+/// The drop of an event.
+fn drop_of(x: &[f64], e: &Event) -> f64 {
+    x[e.peak] - x[e.trough]
+}
+
+/// p95 − p5 of v (nearest rank), with one copy.
+pub fn spread_5_95(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s = v.to_vec();
+    let (k5, k95) = (((s.len() - 1) as f64 * 0.05).round() as usize, ((s.len() - 1) as f64 * 0.95).round() as usize);
+    let (_, &mut lo, upper) = s.select_nth_unstable_by(k5, |a, b| a.total_cmp(b));
+    let hi = if k95 > k5 { *upper.select_nth_unstable_by(k95 - k5 - 1, |a, b| a.total_cmp(b)).1 } else { lo };
+    hi - lo
+}
+
+/// The q-quantile (0–1) of v (nearest rank); NaN for an empty slice.
+pub fn quantile(v: &[f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    let mut s = v.to_vec();
+    let k = ((s.len() - 1) as f64 * q).round() as usize;
+    *s.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1
+}
+
+/// Main slips and secondary drops (METHODS §7, "secondary drops"). Three rules, at the scale of
+/// the signal's own drops rather than of its noise:
+///
+/// 1. **Size**: the candidate drops (hysteresis at `h_noise`, [`events`]) give the scale of the
+///    large drops, D₉₀ (their 90th percentile). The events are detected again with the hysteresis
+///    `max(h_noise, size_fraction · D₉₀, floor)`: a drop smaller than that, or a rebound smaller
+///    than that inside a fall, no longer splits a cycle. `floor` (a fraction of the signal's
+///    p5–p95 spread) holds when noise drops outnumber the real ones so much that D₉₀ is a noise
+///    drop.
+/// 2. **Shoulder**: a fall interrupted by a rebound smaller than `shoulder_ratio` times both drops
+///    around it is one slip (the two drops merge).
+/// 3. **Ringing**: a rebound rising more than `ringing_rate` times faster than the loading ramps
+///    (the median rate of the rises at least half the 90th-percentile rise) and by less than half
+///    the drop before it is an oscillation after that slip, not a new loading stage (the rebound
+///    and its fall are absorbed).
+///
+/// Returns (main slips, secondary drops), in time order.
+pub fn main_slips(x: &[f64], h_noise: f64, size_fraction: f64, floor: f64, shoulder_ratio: f64, ringing_rate: f64) -> (Vec<Event>, Vec<Event>) {
+    let candidates = events(x, h_noise);
+    let drops: Vec<f64> = candidates.iter().map(|e| drop_of(x, e)).collect();
+    if candidates.len() < 3 {
+        return (candidates, Vec::new());
+    }
+    let d90 = quantile(&drops, 0.9);
+    let h_main = h_noise.max(size_fraction * d90).max(floor);
+    let mut main = if h_main > h_noise { events(x, h_main) } else { candidates.clone() };
+    // Rules 2 and 3 on the zigzag of alternating troughs and peaks.
+    let rise = |m: &[Event], i: usize| x[m[i].peak] - x[m[i - 1].trough];
+    let rate = |m: &[Event], i: usize| rise(m, i) / (m[i].peak - m[i - 1].trough).max(1) as f64;
+    loop {
+        let n = main.len();
+        if n < 3 {
+            break;
+        }
+        let rises: Vec<f64> = (1..n).map(|i| rise(&main, i)).collect();
+        let r90 = quantile(&rises, 0.9);
+        let loading: Vec<f64> = (1..n).filter(|&i| rise(&main, i) >= 0.5 * r90).map(|i| rate(&main, i)).collect();
+        let ref_rate = quantile(&loading, 0.5);
+        let mut merged = false;
+        let mut i = 1;
+        while i < main.len() {
+            let (r, d_prev, d) = (rise(&main, i), drop_of(x, &main[i - 1]), drop_of(x, &main[i]));
+            let shoulder = r < shoulder_ratio * d_prev.min(d);
+            let ringing = rate(&main, i) > ringing_rate * ref_rate && r < 0.5 * d_prev;
+            if shoulder || ringing {
+                let (a, b) = (main[i - 1], main[i]);
+                // The first peak stays (the rebound is lower: r < d_prev); the lower trough is the
+                // end of the slip.
+                let trough = if x[b.trough] < x[a.trough] { b.trough } else { a.trough };
+                main[i - 1] = Event { peak: a.peak, trough };
+                main.remove(i);
+                merged = true;
+            } else {
+                i += 1;
+            }
+        }
+        if !merged {
+            break;
+        }
+    }
+    // Secondary: candidates whose trough is not a main slip's trough.
+    let troughs: std::collections::HashSet<usize> = main.iter().map(|e| e.trough).collect();
+    let secondary = candidates.into_iter().filter(|e| !troughs.contains(&e.trough)).collect();
+    (main, secondary)
+}
+
+/// The signal's period from its autocorrelation (METHODS §2 and §7, "harmonic combs"): a periodic
+/// signal of any form — sawtooth, washboard with shoulders, a harmonic-rich form, a sine — returns
+/// close to 1 at its period, whatever its harmonic content, while a weak line (a mains line holding
+/// 1 % of the variance) or red noise does not.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Periodicity {
+    /// Period in samples (sub-sample, by parabolic interpolation of the peak).
+    pub period: f64,
+    /// Autocorrelation at the period (unbiased estimate, linear trend removed).
+    pub at_period: f64,
+    /// Lag spacing of `acf`, in samples (the signal is block-averaged for long records).
+    #[serde(skip)]
+    pub lag_step: f64,
+    /// The autocorrelation at lags 0, lag_step, 2 lag_step, … (for the plot).
+    #[serde(skip)]
+    pub acf: Vec<f64>,
+}
+
+/// Largest series the autocorrelation's first pass works on (samples, after block-averaging).
+const ACF_COARSE: usize = 1 << 14;
+/// Coarse-pass lags per period below which the autocorrelation is recomputed more finely.
+const ACF_MIN_LAGS: f64 = 24.0;
+
+/// The fundamental period: among the local maxima of the autocorrelation after its first zero
+/// crossing, at lags that fit at least `min_periods` times in the record, the first whose value is
+/// at least 0.85 of the highest (so the fundamental wins over its multiples). None when the
+/// autocorrelation never crosses zero in that range or has no maximum there.
+pub fn periodicity(x: &[f64], min_periods: f64) -> Option<Periodicity> {
+    let n = x.len();
+    let q0 = n.div_ceil(ACF_COARSE).max(1);
+    let first = periodicity_at(x, q0, min_periods)?;
+    if q0 > 1 && first.period / (q0 as f64) < ACF_MIN_LAGS {
+        let q1 = ((first.period / (2.0 * ACF_MIN_LAGS)).floor() as usize).clamp(1, q0);
+        if q1 < q0 {
+            return periodicity_at(x, q1, min_periods);
+        }
+    }
+    Some(first)
+}
+
+fn periodicity_at(x: &[f64], q: usize, min_periods: f64) -> Option<Periodicity> {
+    let y: Vec<f64> = x.chunks_exact(q).map(|c| c.iter().sum::<f64>() / q as f64).collect();
+    let m = y.len();
+    if m < 16 {
+        return None;
+    }
+    // Remove the linear trend (a drift would correlate at every lag).
+    let tm = (m - 1) as f64 / 2.0;
+    let ym = y.iter().sum::<f64>() / m as f64;
+    let (mut sty, mut stt) = (0.0, 0.0);
+    for (k, v) in y.iter().enumerate() {
+        sty += (k as f64 - tm) * (v - ym);
+        stt += (k as f64 - tm).powi(2);
+    }
+    let slope = if stt > 0.0 { sty / stt } else { 0.0 };
+    let len = (2 * m).next_power_of_two();
+    let mut buf: Vec<Complex<f64>> = (0..len)
+        .map(|k| if k < m { Complex::new(y[k] - ym - slope * (k as f64 - tm), 0.0) } else { Complex::new(0.0, 0.0) })
+        .collect();
+    let mut planner = FftPlanner::new();
+    planner.plan_fft_forward(len).process(&mut buf);
+    for c in &mut buf {
+        *c = Complex::new(c.norm_sqr(), 0.0);
+    }
+    planner.plan_fft_inverse(len).process(&mut buf);
+    let c0 = buf[0].re / m as f64;
+    if c0 <= 0.0 {
+        return None;
+    }
+    let kmax = ((m as f64 / min_periods).floor() as usize).min(m - 2);
+    let acf: Vec<f64> = (0..=kmax + 1).map(|k| buf[k].re / (m - k) as f64 / c0).collect();
+    let zero = (1..=kmax).find(|&k| acf[k] <= 0.0)?;
+    let peaks: Vec<usize> = (zero + 1..=kmax).filter(|&k| acf[k] > 0.0 && acf[k] >= acf[k - 1] && acf[k] > acf[k + 1]).collect();
+    let best = peaks.iter().map(|&k| acf[k]).fold(f64::NEG_INFINITY, f64::max);
+    let k = *peaks.iter().find(|&&k| acf[k] >= 0.85 * best)?;
+    // Parabolic interpolation of the peak.
+    let (a, b, c) = (acf[k - 1], acf[k], acf[k + 1]);
+    let den = a - 2.0 * b + c;
+    let delta = if den < 0.0 { (0.5 * (a - c) / den).clamp(-0.5, 0.5) } else { 0.0 };
+    let at_period = (b - 0.25 * (a - c) * delta).min(1.0);
+    Some(Periodicity { period: (k as f64 + delta) * q as f64, at_period, lag_step: q as f64, acf })
+}
+
+/// Points per folded period.
+const FOLD_POINTS: usize = 48;
+/// Most periods compared when folding (evenly spread over a longer record).
+const FOLD_MAX: usize = 200;
+
+/// Shape regularity of a periodic signal: cut it into consecutive windows one period long, each
+/// rescaled to zero mean and unit range (as the cycles cut at slips are: a varying amplitude is not
+/// a varying shape) and aligned on the mean window by a shift of at most a quarter period (so a
+/// slowly wandering phase does not count as a change of shape); the distance of each window is its
+/// RMS difference from the mean window. Returns the distances.
+pub fn folded_distances(x: &[f64], period: f64) -> Vec<f64> {
+    let n = x.len();
+    let m = FOLD_POINTS;
+    let step = period / m as f64;
+    let reach = m / 4;
+    let margin = reach as f64 * step;
+    let count = ((n as f64 - 1.0 - 2.0 * margin) / period).floor();
+    if count < 2.0 {
+        return Vec::new();
+    }
+    let count = count as usize;
+    let stride = count.div_ceil(FOLD_MAX);
+    let sample = |pos: f64| {
+        let i = (pos.floor() as usize).min(n - 2);
+        let w = pos - i as f64;
+        x[i] + w * (x[i + 1] - x[i])
+    };
+    // Window k shifted by s steps, its mean removed; 2·reach extra points so shifts are slices.
+    let windows: Vec<Vec<f64>> = (0..count)
+        .step_by(stride)
+        .map(|k| (0..m + 2 * reach).map(|j| sample(k as f64 * period + j as f64 * step)).collect())
+        .collect();
+    let at = |w: &[f64], s: usize| -> Vec<f64> {
+        let v = &w[s..s + m];
+        let mean = v.iter().sum::<f64>() / m as f64;
+        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| (a.min(y), b.max(y)));
+        let range = (hi - lo).max(f64::MIN_POSITIVE);
+        v.iter().map(|a| (a - mean) / range).collect()
+    };
+    let mut shifts = vec![reach; windows.len()];
+    let mut template = vec![0.0; m];
+    for pass in 0..3 {
+        template.iter_mut().for_each(|t| *t = 0.0);
+        for (w, &s) in windows.iter().zip(&shifts) {
+            for (t, v) in template.iter_mut().zip(at(w, s)) {
+                *t += v / windows.len() as f64;
+            }
+        }
+        if pass == 2 {
+            break;
+        }
+        for (w, s) in windows.iter().zip(shifts.iter_mut()) {
+            *s = (0..=2 * reach)
+                .min_by(|&a, &b| {
+                    let e = |s: usize| at(w, s).iter().zip(&template).map(|(p, q)| (p - q).powi(2)).sum::<f64>();
+                    e(a).total_cmp(&e(b))
+                })
+                .unwrap_or(reach);
+        }
+    }
+    windows
+        .iter()
+        .zip(&shifts)
+        .map(|(w, &s)| (at(w, s).iter().zip(&template).map(|(p, q)| (p - q).powi(2)).sum::<f64>() / m as f64).sqrt())
+        .collect()
 }

@@ -3,13 +3,16 @@
 //! Reads a shear-force signal — from a simulation or an experiment, in any units — and says which
 //! of the paper's regions it belongs to (PHYSICS.md §7): **I** regular in time, noisy in shape;
 //! **II** irregular in time and shape; **III** curved stick and slip stages, irregular in time;
-//! **IV** regular in shape, irregular in time; **V** regular in shape and time. Or `undetermined`,
-//! with how much more signal a judgement needs. No dependency on the engine.
+//! **IV** regular in shape, irregular in time; **V** regular in shape and time. Or `steady` (no
+//! stick-slip), or `undetermined`, with how much longer the record or how much finer the sampling
+//! must be. No dependency on the engine.
 //!
-//! Parse ([`read_signal`]) → features ([`features`]) → three judgements (time, shape, curvature)
-//! → a [`Region`] with a bootstrap confidence, in a [`Report`] that carries every feature next to
-//! the threshold it was compared with. [`Streaming`] gives the same answer fed sample by sample
-//! and says when the label has settled.
+//! Parse ([`read_signal`]) → features ([`features`]: main slips apart from secondary drops, the
+//! period from the autocorrelation, cycle shapes, stick-stage curvature) → three judgements (time,
+//! shape, curvature) → a [`Region`] with a confidence measured over perturbed analyses, in a
+//! [`Report`] (schema [`SCHEMA`]) that carries every feature next to the threshold it was compared
+//! with. [`Streaming`] gives the same answer fed sample by sample and says when the label has
+//! settled.
 //!
 //! ```
 //! use slipmap_classify::{classify, Region, ShearSignal, Thresholds};
@@ -32,12 +35,16 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use features::{Event, Spectrum, StageFit};
+use features::{Event, Periodicity, StageFit};
 
 /// Fewest samples any analysis accepts.
 pub const MIN_SAMPLES: usize = 64;
 
-/// The paper's regions, and the honest answer when the signal is too short.
+/// The `--json` schema this crate writes (README, "`--json` schema").
+pub const SCHEMA: &str = "slipmap-classify/2";
+
+/// The paper's regions, steady sliding (no stick-slip), and the honest answer when the signal is
+/// too short or too coarsely sampled.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
 pub enum Region {
     I,
@@ -45,12 +52,19 @@ pub enum Region {
     III,
     IV,
     V,
+    /// No stick-slip: no main slip stands above the noise, or the force fluctuates by a small
+    /// fraction of its mean (see [`Thresholds::steady_fluctuation`]).
+    #[serde(rename = "steady")]
+    Steady,
     #[serde(rename = "undetermined")]
     Undetermined,
 }
 
 impl Region {
+    /// The paper's five stick-slip regions.
     pub const ALL: [Region; 5] = [Region::I, Region::II, Region::III, Region::IV, Region::V];
+    /// Every determined outcome: the five regions and steady sliding.
+    pub const OUTCOMES: [Region; 6] = [Region::I, Region::II, Region::III, Region::IV, Region::V, Region::Steady];
     pub fn name(self) -> &'static str {
         match self {
             Region::I => "I",
@@ -58,6 +72,7 @@ impl Region {
             Region::III => "III",
             Region::IV => "IV",
             Region::V => "V",
+            Region::Steady => "steady",
             Region::Undetermined => "undetermined",
         }
     }
@@ -70,32 +85,51 @@ impl std::fmt::Display for Region {
 }
 
 /// Every threshold of the decision. The paper gives no numbers: these were calibrated on the
-/// labelled synthetic families of `tests/synthetic.rs` (calibration seeds 0–399) and scored on
-/// separate seeds (see README, "Classifier").
+/// labelled synthetic families of `tests/synthetic.rs` (calibration seeds) and scored on separate
+/// seeds (see README, "Classifier").
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Thresholds {
-    /// Running-median half width (samples) of the despiking filter.
-    pub median_half: usize,
-    /// Event hysteresis, in units of the noise floor.
+    /// Largest half width (samples) of the despiking running median.
+    pub max_median_half: usize,
+    /// The median's half width is (samples per cycle) / this, between 1 and `max_median_half`: a
+    /// filter must not erase a cycle sampled at 10–12 points (METHODS §7, "sampling").
+    pub samples_per_median_half: f64,
+    /// Candidate drops: hysteresis in units of the noise floor.
     pub event_noise_factor: f64,
-    /// Regular in time when the interval CV is below this …
+    /// Main slips: hysteresis as a fraction of the 90th-percentile candidate drop …
+    pub main_size_fraction: f64,
+    /// … and at least this fraction of the signal's p5–p95 spread.
+    pub main_spread_fraction: f64,
+    /// A rebound inside a fall smaller than this times both drops around it is a shoulder.
+    pub shoulder_ratio: f64,
+    /// A rebound this many times faster than the loading ramps is a ringing.
+    pub ringing_rate: f64,
+    /// Regular in time (periodic) when the autocorrelation at the period is above this …
+    pub autocorrelation: f64,
+    /// … or the CV of the intervals between main slips is below this.
     pub interval_cv: f64,
-    /// … or the spectral peak stands this far above the red-noise background …
-    pub spectral_prominence: f64,
-    /// … and holds at least this share of the variance (guards against mains lines).
-    pub spectral_share: f64,
-    /// Regular in shape when the mean RMS distance of cycle shapes to their mean is below this.
+    /// Regular in shape, periodic signal: mean RMS distance of the folded periods to their mean
+    /// (over its range) below this.
+    pub fold_spread: f64,
+    /// Regular in shape, cut at main slips: mean RMS distance of the normalised cycles below this.
     pub shape_spread: f64,
-    /// A stage is curved when ΔBIC(line vs cubic) exceeds this …
+    /// A stick stage is curved when ΔBIC(line vs cubic) exceeds this …
     pub curvature_bic: f64,
-    /// … and the cubic departs from the line by more than this fraction of the stage amplitude.
+    /// … and the cubic departs from the line by more than this fraction of the stage's rise.
     pub curvature_effect: f64,
-    /// Curved when more than this fraction of the tested stages are curved …
+    /// Curved when more than this fraction of the stick stages are curved …
     pub curved_fraction: f64,
-    /// … and bend the same way: |mean bend sign| over the curved stick (and slip) stages above
-    /// this (random bends are irregular shape, not region III's curved stages).
+    /// … and bend the same way: |mean bend sign| over the curved stick stages above this (random
+    /// bends are irregular shape, not region III's curved stages).
     pub bend_consistency: f64,
-    /// Judgements need at least this many events, cycles and spectral periods.
+    /// Steady sliding when (p95 − p5 of the detrended, denoised force) / |median force| is below
+    /// this …
+    pub steady_fluctuation: f64,
+    /// … or the median main slip is smaller than this many times the raw signal's noise floor.
+    pub steady_slip_to_noise: f64,
+    /// Fewer samples per cycle than this: under-sampled.
+    pub min_samples_per_cycle: f64,
+    /// Judgements need at least this many main slips, cycles and periods.
     pub min_events: usize,
     pub min_cycles: usize,
     pub min_periods: f64,
@@ -104,16 +138,24 @@ pub struct Thresholds {
 impl Default for Thresholds {
     fn default() -> Self {
         Thresholds {
-            median_half: 4,
+            max_median_half: 4,
+            samples_per_median_half: 15.0,
             event_noise_factor: 8.0,
+            main_size_fraction: 0.1,
+            main_spread_fraction: 0.08,
+            shoulder_ratio: 0.25,
+            ringing_rate: 3.0,
+            autocorrelation: 0.4,
             interval_cv: 0.2,
-            spectral_prominence: 20.0,
-            spectral_share: 0.05,
+            fold_spread: 0.06,
             shape_spread: 0.09,
             curvature_bic: 10.0,
             curvature_effect: 0.08,
             curved_fraction: 0.5,
             bend_consistency: 0.6,
+            steady_fluctuation: 0.02,
+            steady_slip_to_noise: 6.0,
+            min_samples_per_cycle: 8.0,
             min_events: 8,
             min_cycles: 6,
             min_periods: 8.0,
@@ -121,10 +163,11 @@ impl Default for Thresholds {
     }
 }
 
-/// A feature and the threshold it was compared with.
+/// A feature and the threshold it was compared with. `value` is `null` when the feature could not
+/// be computed, and then it never passes.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Compared {
-    pub value: f64,
+    pub value: Option<f64>,
     pub threshold: f64,
     /// How the value passes: "below" or "above" the threshold.
     pub passes_when: &'static str,
@@ -132,11 +175,16 @@ pub struct Compared {
 }
 
 impl Compared {
+    fn finite(v: f64) -> Option<f64> {
+        v.is_finite().then_some(v)
+    }
     fn below(value: f64, threshold: f64) -> Self {
-        Compared { value, threshold, passes_when: "below", passes: value < threshold }
+        let value = Self::finite(value);
+        Compared { value, threshold, passes_when: "below", passes: value.is_some_and(|v| v < threshold) }
     }
     fn above(value: f64, threshold: f64) -> Self {
-        Compared { value, threshold, passes_when: "above", passes: value > threshold }
+        let value = Self::finite(value);
+        Compared { value, threshold, passes_when: "above", passes: value.is_some_and(|v| v > threshold) }
     }
 }
 
@@ -151,41 +199,59 @@ pub enum Judgement {
     Undetermined,
 }
 
-/// Everything the classifier found (the `--json` schema, version 1).
+/// Everything the classifier found (the `--json` schema, [`SCHEMA`]).
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
     pub schema: &'static str,
     pub region: Region,
-    /// Fraction of bootstrap resamplings of the cycles that give the same region (0–1).
+    /// How often the label survives perturbations of what it depends on (0–1; README,
+    /// "Confidence"); 0 when undetermined.
     pub confidence: f64,
     pub time: Judgement,
     pub shape: Judgement,
     pub curvature: Judgement,
     /// Why the label is what it is, in one sentence.
     pub reason: String,
-    /// For `undetermined`: how many times longer the signal must be for a judgement.
+    /// For `undetermined`, a record too short: how many times longer it must be.
     pub more_signal_needed: Option<f64>,
+    /// For `undetermined`, too few samples per cycle: how many times finer the sampling must be.
+    pub finer_sampling_needed: Option<f64>,
     pub samples: usize,
     pub duration: f64,
     pub dt: f64,
+    /// Noise floor of the denoised signal, and of the raw one (force units).
     pub noise_floor: f64,
+    pub raw_noise_floor: f64,
+    /// Half width (samples) of the running median used.
+    pub filter_half_width: usize,
+    /// Samples per stick-slip cycle (the period, or the median interval between main slips).
+    pub samples_per_cycle: Option<f64>,
+    /// The period found (time units) and how: "autocorrelation" or "main-slip intervals".
+    pub period: Option<f64>,
+    pub period_method: Option<&'static str>,
+    /// Autocorrelation at the period (regular in time above its threshold).
+    pub autocorrelation: Compared,
+    /// Main slips, and the drops counted as secondary (shoulders, ringing, rebounds).
     pub events: usize,
+    pub secondary_events: usize,
     pub cycles: usize,
-    /// Slips per repeating cycle: 1, or 2–3 when a compound period (k different slips) repeats.
+    /// Main slips per repeating cycle: 1, or 2–3 when a compound cycle repeats.
     pub events_per_cycle: usize,
     pub stages_tested: usize,
-    pub periods: f64,
+    /// Periods of `period` held by the record.
+    pub periods: Option<f64>,
     pub interval_cv: Compared,
-    pub spectral_prominence: Compared,
-    pub spectral_share: Compared,
-    pub spectral_peak_frequency: f64,
-    pub spectral_q: f64,
     pub shape_spread: Compared,
+    /// "folded at the period" or "cut at main slips".
+    pub shape_method: Option<&'static str>,
     pub curved_fraction: Compared,
     pub bend_consistency: Compared,
-    /// Coefficient of variation of the drop sizes (reported, not used: with a constant loading
-    /// rate irregular waiting times give irregular drops even when the shape is regular).
-    pub drop_cv: f64,
+    /// Steady-sliding tests: relative fluctuation, and median main slip over the raw noise floor.
+    pub fluctuation: Compared,
+    pub slip_to_noise: Compared,
+    /// Coefficient of variation of the main drop sizes (reported, not used: with a constant
+    /// loading rate irregular waiting times give irregular drops even when the shape is regular).
+    pub drop_cv: Option<f64>,
     #[serde(skip)]
     pub detail: Detail,
 }
@@ -194,60 +260,202 @@ pub struct Report {
 #[derive(Clone, Debug, Default)]
 pub struct Detail {
     pub denoised: Vec<f64>,
+    /// Main slips.
     pub events: Vec<Event>,
+    /// Secondary drops (shoulders, ringing, rebounds inside a cycle).
+    pub secondary: Vec<Event>,
     pub stages: Vec<StageFit>,
-    pub spectrum: Option<Spectrum>,
+    pub periodicity: Option<Periodicity>,
+}
+
+/// The measurements of one analysis (the base one, or a perturbed one for the confidence).
+struct Measures {
+    x: Vec<f64>,
+    half: usize,
+    sigma: f64,
+    /// p5–p95 spread of x.
+    spread: f64,
+    main: Vec<Event>,
+    secondary: Vec<Event>,
+    periodicity: Option<Periodicity>,
+    /// Intervals (samples) between main-slip peaks, grouped by `events_per_cycle` when cut.
+    intervals: Vec<f64>,
+    events_per_cycle: usize,
+    dists: Vec<f64>,
+    folded: bool,
+    stages: Vec<StageFit>,
+    fluctuation: f64,
+    slip_to_noise: f64,
+    drops: Vec<f64>,
+}
+
+/// What a perturbed analysis changes (README, "Confidence").
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Perturbation {
+    event_scale: f64,
+    half_delta: i64,
+    trim_start: f64,
+    trim_end: f64,
+    curvature_scale: f64,
+}
+
+const BASE: Perturbation = Perturbation { event_scale: 1.0, half_delta: 0, trim_start: 0.0, trim_end: 0.0, curvature_scale: 1.0 };
+
+/// The perturbations the confidence is measured over: the event thresholds, the filter width,
+/// dropping a tenth of either end, and the stage-fit thresholds.
+const PERTURBATIONS: [Perturbation; 8] = [
+    Perturbation { event_scale: 0.6, ..BASE },
+    Perturbation { event_scale: 1.6, ..BASE },
+    Perturbation { half_delta: -1, ..BASE },
+    Perturbation { half_delta: 1, ..BASE },
+    Perturbation { trim_start: 0.1, ..BASE },
+    Perturbation { trim_end: 0.1, ..BASE },
+    Perturbation { curvature_scale: 0.7, ..BASE },
+    Perturbation { curvature_scale: 1.4, ..BASE },
+];
+
+/// Bootstrap resamplings of the cycles (intervals, shape distances, stage fits) in the confidence.
+const BOOTSTRAP: usize = 100;
+
+/// The filter's half width for a cycle of `spc` samples.
+fn half_width(spc: Option<f64>, th: &Thresholds) -> usize {
+    spc.map_or(th.max_median_half, |s| ((s / th.samples_per_median_half).round() as usize).clamp(1, th.max_median_half))
+}
+
+/// Samples per cycle: the period when periodic, else the median interval between main slips.
+fn samples_per_cycle(periodicity: &Option<Periodicity>, main: &[Event], th: &Thresholds) -> Option<f64> {
+    match periodicity {
+        Some(p) if p.at_period > th.autocorrelation => Some(p.period),
+        _ if main.len() >= 3 => {
+            let iv: Vec<f64> = main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
+            Some(features::quantile(&iv, 0.5))
+        }
+        _ => None,
+    }
+}
+
+/// (p95 − p5 of the detrended signal) / |median force|: how much the force fluctuates relative to
+/// its level.
+fn fluctuation(x: &[f64], level: f64) -> f64 {
+    let n = x.len() as f64;
+    let (tm, xm) = ((n - 1.0) / 2.0, x.iter().sum::<f64>() / n);
+    let (sty, stt) = x.iter().enumerate().fold((0.0, 0.0), |(a, b), (k, v)| (a + (k as f64 - tm) * (v - xm), b + (k as f64 - tm).powi(2)));
+    let slope = if stt > 0.0 { sty / stt } else { 0.0 };
+    let detrended: Vec<f64> = x.iter().enumerate().map(|(k, v)| v - slope * (k as f64 - tm)).collect();
+    if level != 0.0 { features::spread_5_95(&detrended) / level.abs() } else { f64::INFINITY }
+}
+
+/// The stronger of two periodicities (higher autocorrelation at the period).
+fn stronger(a: Option<Periodicity>, b: Option<Periodicity>) -> Option<Periodicity> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(if b.at_period > a.at_period { b } else { a }),
+        (a, b) => a.or(b),
+    }
+}
+
+/// Measure a denoised signal `x` (raw noise floor `sigma_raw`, median of the raw force `level`).
+fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigma_raw: f64, level: f64, th: &Thresholds, p: &Perturbation, known: Option<(f64, f64, f64)>) -> Measures {
+    let sigma = known.map_or_else(|| features::noise_floor(&x), |k| k.0);
+    let spread = known.map_or_else(|| features::spread_5_95(&x), |k| k.2);
+    let (main, secondary) = features::main_slips(
+        &x,
+        th.event_noise_factor * p.event_scale * sigma,
+        th.main_size_fraction * p.event_scale,
+        th.main_spread_fraction * p.event_scale * spread,
+        th.shoulder_ratio,
+        th.ringing_rate,
+    );
+    // On the denoised signal (impulsive spikes would swamp the autocorrelation's lag 0) and on the
+    // raw one (a filter may erase a coarsely sampled period): the stronger of the two.
+    let periodicity = stronger(features::periodicity(&x, th.min_periods), raw_periodicity.clone());
+    let folded = periodicity.as_ref().is_some_and(|q| q.at_period > th.autocorrelation);
+    let all_intervals: Vec<f64> = main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
+    let (events_per_cycle, dists, intervals) = if let (true, Some(q)) = (folded, &periodicity) {
+        let med = features::quantile(&all_intervals, 0.5);
+        let k = if med.is_finite() && med > 0.0 { (q.period / med).round().clamp(1.0, 3.0) as usize } else { 1 };
+        (k, features::folded_distances(&x, q.period), all_intervals)
+    } else {
+        features::grouped(&features::cycle_shapes(&x, &main), &all_intervals, th.min_cycles)
+    };
+    let stages: Vec<StageFit> = main.windows(2).filter_map(|w| features::fit_stick(&x, w[0].trough, w[1].peak)).collect();
+    let drops: Vec<f64> = main.iter().map(|e| x[e.peak] - x[e.trough]).collect();
+    let fluctuation = known.map_or_else(|| fluctuation(&x, level), |k| k.1);
+    let slip_to_noise = features::quantile(&drops, 0.5) / sigma_raw;
+    Measures { x, half, sigma, spread, main, secondary, periodicity, intervals, events_per_cycle, dists, folded, stages, fluctuation, slip_to_noise, drops }
 }
 
 /// Classify a uniformly sampled signal.
 pub fn classify(signal: &ShearSignal, th: &Thresholds) -> Report {
-    let x = features::running_median(&signal.values, th.median_half);
-    let n = x.len();
-    let sigma = features::noise_floor(&x);
-    let ev = features::events(&x, th.event_noise_factor * sigma);
-    let spec = features::spectrum(&x, signal.dt, 8);
-    let shapes = features::cycle_shapes(&x, &ev);
-    let mut stages = Vec::new();
-    for w in ev.windows(2) {
-        // Stick stage: previous trough → peak; slip stage: peak → trough.
-        stages.extend(features::fit_stage(&x, w[0].trough, w[1].peak, th));
-        stages.extend(features::fit_stage(&x, w[1].peak, w[1].trough, th));
-    }
-    let all_intervals: Vec<f64> = ev.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
-    // Cycles are compared one by one, or in groups of 2 or 3 when the period holds that many slips.
-    let (events_per_cycle, dists, intervals) = features::grouped(&shapes, &all_intervals, th.min_cycles);
-    let drops: Vec<f64> = ev.iter().map(|e| x[e.peak] - x[e.trough]).collect();
-    let curved_flags: Vec<bool> = stages.iter().map(|s| s.curved).collect();
-    let bend = bend_consistency(&stages);
+    let raw = &signal.values;
+    let n = raw.len();
+    let sigma_raw = features::noise_floor(raw);
+    let level = features::quantile(raw, 0.5);
+    // First pass with the narrowest filter, for the samples per cycle; then the filter they ask for.
+    let raw_periodicity = features::periodicity(raw, th.min_periods);
+    let x1 = features::running_median(raw, 1);
+    let first_periodicity = stronger(features::periodicity(&x1, th.min_periods), raw_periodicity.clone());
+    let first_main = features::main_slips(
+        &x1,
+        th.event_noise_factor * features::noise_floor(&x1),
+        th.main_size_fraction,
+        th.main_spread_fraction * features::spread_5_95(&x1),
+        th.shoulder_ratio,
+        th.ringing_rate,
+    )
+    .0;
+    let half = half_width(samples_per_cycle(&first_periodicity, &first_main, th), th);
+    let x = if half == 1 { x1 } else { features::running_median(raw, half) };
+    let base = measure(&raw_periodicity, x, half, sigma_raw, level, th, &BASE, None);
+    let d = decide(&base, &base.intervals, &base.dists, &base.stages, th, 1.0);
 
-    let decide = |intervals: &[f64], dists: &[f64], curved: &[bool]| decide(intervals, dists, curved, bend, &spec, th);
-    let d = decide(&intervals, &dists, &curved_flags);
-
-    // Confidence: resample cycles (intervals, shapes, stages) with replacement, deterministic.
     let confidence = if d.region == Region::Undetermined {
         0.0
     } else {
-        let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
-        let reps = 200;
-        let mut same = 0;
-        let pick = |v: &[f64], rng: &mut ChaCha8Rng| -> Vec<f64> { (0..v.len()).map(|_| v[rng.gen_range(0..v.len())]).collect() };
-        for _ in 0..reps {
-            let iv = if intervals.is_empty() { Vec::new() } else { pick(&intervals, &mut rng) };
-            let ds = if dists.is_empty() { Vec::new() } else { pick(&dists, &mut rng) };
-            let cf: Vec<bool> = if curved_flags.is_empty() {
-                Vec::new()
+        let mut agree = 0.0;
+        for p in &PERTURBATIONS {
+            let m = if p.half_delta != 0 {
+                let h = (half as i64 + p.half_delta).max(0) as usize;
+                let x = features::running_median(raw, h);
+                measure(&raw_periodicity, x, h, sigma_raw, level, th, p, None)
+            } else if p.trim_start > 0.0 || p.trim_end > 0.0 {
+                let a = (p.trim_start * n as f64) as usize;
+                let b = n - (p.trim_end * n as f64) as usize;
+                measure(&features::periodicity(&raw[a..b], th.min_periods), base.x[a..b].to_vec(), half, sigma_raw, level, th, p, Some((base.sigma, base.fluctuation, base.spread)))
+            } else if p.event_scale != 1.0 {
+                measure(&raw_periodicity, base.x.clone(), half, sigma_raw, level, th, p, Some((base.sigma, base.fluctuation, base.spread)))
             } else {
-                (0..curved_flags.len()).map(|_| curved_flags[rng.gen_range(0..curved_flags.len())]).collect()
+                // Stage-fit thresholds only: the same measures, decided again.
+                let got = decide(&base, &base.intervals, &base.dists, &base.stages, th, p.curvature_scale);
+                agree += f64::from(got.region == d.region);
+                continue;
             };
-            if decide(&iv, &ds, &cf).region == d.region {
-                same += 1;
-            }
+            let got = decide(&m, &m.intervals, &m.dists, &m.stages, th, p.curvature_scale);
+            agree += f64::from(got.region == d.region);
         }
-        same as f64 / reps as f64
+        // Bootstrap of the cycles, deterministic.
+        let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
+        let pick = |v: &[f64], rng: &mut ChaCha8Rng| -> Vec<f64> { (0..v.len()).map(|_| v[rng.gen_range(0..v.len())]).collect() };
+        let mut same = 0;
+        for _ in 0..BOOTSTRAP {
+            let iv = if base.intervals.is_empty() { Vec::new() } else { pick(&base.intervals, &mut rng) };
+            let ds = if base.dists.is_empty() { Vec::new() } else { pick(&base.dists, &mut rng) };
+            let st: Vec<StageFit> = (0..base.stages.len()).map(|_| base.stages[rng.gen_range(0..base.stages.len())]).collect();
+            same += usize::from(decide(&base, &iv, &ds, &st, th, 1.0).region == d.region);
+        }
+        (agree + same as f64 / BOOTSTRAP as f64) / (PERTURBATIONS.len() + 1) as f64
     };
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+
+    let curved_th = (th.curvature_bic, th.curvature_effect);
+    let mut stages = base.stages.clone();
+    for s in &mut stages {
+        s.curved = s.delta_bic > curved_th.0 && s.effect > curved_th.1;
+    }
+    let mean = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
+    let periodic = base.folded;
+    let spc = samples_per_cycle(&base.periodicity, &base.main, th);
+    let period = if periodic { base.periodicity.as_ref().map(|p| p.period) } else if base.main.len() >= 3 { spc } else { None };
     Report {
-        schema: "slipmap-classify/1",
+        schema: SCHEMA,
         region: d.region,
         confidence,
         time: d.time,
@@ -255,44 +463,43 @@ pub fn classify(signal: &ShearSignal, th: &Thresholds) -> Report {
         curvature: d.curvature,
         reason: d.reason,
         more_signal_needed: d.more,
+        finer_sampling_needed: d.finer,
         samples: n,
         duration: signal.duration(),
         dt: signal.dt,
-        noise_floor: sigma,
-        events: ev.len(),
-        cycles: dists.len(),
-        events_per_cycle,
+        noise_floor: base.sigma,
+        raw_noise_floor: sigma_raw,
+        filter_half_width: base.half,
+        samples_per_cycle: spc,
+        period: period.map(|p| p * signal.dt),
+        period_method: period.map(|_| if periodic { "autocorrelation" } else { "main-slip intervals" }),
+        autocorrelation: Compared::above(base.periodicity.as_ref().map_or(f64::NAN, |p| p.at_period), th.autocorrelation),
+        events: base.main.len(),
+        secondary_events: base.secondary.len(),
+        cycles: base.dists.len(),
+        events_per_cycle: base.events_per_cycle,
         stages_tested: stages.len(),
-        periods: spec.periods_in_record,
-        interval_cv: Compared::below(features::cv(&intervals), th.interval_cv),
-        spectral_prominence: Compared::above(spec.prominence, th.spectral_prominence),
-        spectral_share: Compared::above(spec.share, th.spectral_share),
-        spectral_peak_frequency: spec.peak_frequency,
-        spectral_q: spec.q,
-        shape_spread: Compared::below(mean(&dists), th.shape_spread),
+        periods: period.map(|p| n as f64 / p),
+        interval_cv: Compared::below(features::cv(&base.intervals), th.interval_cv),
+        shape_spread: Compared::below(mean(&base.dists), if periodic { th.fold_spread } else { th.shape_spread }),
+        shape_method: (!base.dists.is_empty()).then_some(if periodic { "folded at the period" } else { "cut at main slips" }),
         curved_fraction: Compared::above(
-            curved_flags.iter().filter(|c| **c).count() as f64 / curved_flags.len().max(1) as f64,
+            if stages.is_empty() { f64::NAN } else { stages.iter().filter(|s| s.curved).count() as f64 / stages.len() as f64 },
             th.curved_fraction,
         ),
-        bend_consistency: Compared::above(bend, th.bend_consistency),
-        drop_cv: features::cv(&drops),
-        detail: Detail { denoised: x, events: ev, stages, spectrum: Some(spec) },
+        bend_consistency: Compared::above(bend_consistency(&stages).unwrap_or(f64::NAN), th.bend_consistency),
+        fluctuation: Compared::below(base.fluctuation, th.steady_fluctuation),
+        slip_to_noise: Compared::below(base.slip_to_noise, th.steady_slip_to_noise),
+        drop_cv: Compared::finite(features::cv(&base.drops)),
+        detail: Detail { denoised: base.x, events: base.main, secondary: base.secondary, stages, periodicity: base.periodicity },
     }
 }
 
-/// How consistently the curved stages bend: the mean bend sign of curved stick stages and of
-/// curved slip stages (stages alternate stick, slip), the smaller of the two magnitudes when both
-/// kinds have curved stages.
-fn bend_consistency(stages: &[StageFit]) -> f64 {
-    let mut out: Option<f64> = None;
-    for rising in [true, false] {
-        let b: Vec<f64> = stages.iter().filter(|s| s.curved && (s.line[1] > 0.0) == rising).map(|s| s.bend).collect();
-        if b.len() >= 3 {
-            let m = (b.iter().sum::<f64>() / b.len() as f64).abs();
-            out = Some(out.map_or(m, |o: f64| o.min(m)));
-        }
-    }
-    out.unwrap_or(0.0)
+/// How consistently the curved stick stages bend: |mean bend sign| over them (None with fewer
+/// than three curved stages).
+fn bend_consistency(stages: &[StageFit]) -> Option<f64> {
+    let b: Vec<f64> = stages.iter().filter(|s| s.curved).map(|s| s.bend).collect();
+    (b.len() >= 3).then(|| (b.iter().sum::<f64>() / b.len() as f64).abs())
 }
 
 struct Decision {
@@ -302,25 +509,58 @@ struct Decision {
     curvature: Judgement,
     reason: String,
     more: Option<f64>,
+    finer: Option<f64>,
 }
 
-/// The decision rules (README, "Classifier"):
-/// - time: regular if the interval CV (≥ min_events events) is below its threshold, or the
-///   spectral peak is prominent over red noise, holds a real share of the variance and the record
-///   holds ≥ min_periods of it; irregular if events suffice and neither holds; else undetermined.
-/// - shape: regular / irregular by the spread of normalised cycle shapes (≥ min_cycles cycles).
-/// - curvature: curved when more than `curved_fraction` of the stick and slip stages are.
-/// - region: irregular time + curved → III; regular time → V (regular shape) or I (irregular
-///   shape), curved or not (curved but regular in time is an inertial oscillation, which the paper
-///   does not name); irregular time → IV (regular shape) or II (irregular shape).
-fn decide(intervals: &[f64], dists: &[f64], curved: &[bool], bend: f64, spec: &Spectrum, th: &Thresholds) -> Decision {
-    let n_events = intervals.len() + 1;
+/// The decision rules (README, "The analysis"), in order:
+/// - **steady** when the signal is not periodic and the force fluctuates by less than
+///   `steady_fluctuation` of its median, or no slip at all was found, or the median
+///   main slip is below `steady_slip_to_noise` raw noise floors;
+/// - **under-sampled** (undetermined) when a cycle has fewer than `min_samples_per_cycle` samples;
+/// - time: regular if periodic (autocorrelation at the period above its threshold) or the CV of the
+///   intervals between ≥ min_events main slips is below its threshold; irregular if there are
+///   enough main slips; else undetermined (too short);
+/// - shape: regular / irregular by the spread of the folded periods (periodic) or of the cycles cut
+///   at main slips (≥ min_cycles cycles);
+/// - curvature: curved when more than `curved_fraction` of the stick stages are, bending one way;
+/// - region: irregular time + curved → III; regular time → V (regular shape) or I (irregular);
+///   irregular time → IV (regular shape) or II (irregular).
+fn decide(m: &Measures, intervals: &[f64], dists: &[f64], stages: &[StageFit], th: &Thresholds, curvature_scale: f64) -> Decision {
+    let periodic = m.folded;
+    let acf = m.periodicity.as_ref().map_or(f64::NAN, |p| p.at_period);
+    let n_events = m.main.len();
+    let out = |region, time, shape, curvature, reason: String| Decision { region, time, shape, curvature, reason, more: None, finer: None };
+    let u = Judgement::Undetermined;
+    if !periodic {
+        let why = if m.fluctuation < th.steady_fluctuation {
+            Some(format!("the force fluctuates by {:.1} % of its mean and has no period", 100.0 * m.fluctuation))
+        } else if n_events == 0 {
+            Some("no slip and no period".to_string())
+        } else if m.slip_to_noise < th.steady_slip_to_noise {
+            Some(format!("the median drop is {:.1}× the noise floor (stick-slip needs ≥ {}) and there is no period", m.slip_to_noise, th.steady_slip_to_noise))
+        } else {
+            None
+        };
+        if let Some(why) = why {
+            return out(Region::Steady, u, u, u, format!("steady sliding: {why}"));
+        }
+    }
+    if let Some(spc) = samples_per_cycle(&m.periodicity, &m.main, th) {
+        if spc < th.min_samples_per_cycle {
+            let mut d = out(
+                Region::Undetermined,
+                u,
+                u,
+                u,
+                format!("under-sampled: {spc:.1} samples per cycle, needs ≥ {}", th.min_samples_per_cycle),
+            );
+            d.finer = Some(th.min_samples_per_cycle / spc);
+            return d;
+        }
+    }
     let cv = features::cv(intervals);
-    let spectral = spec.prominence > th.spectral_prominence
-        && spec.share > th.spectral_share
-        && spec.periods_in_record >= th.min_periods;
-    let enough_events = intervals.len() + 1 >= th.min_events;
-    let time = if enough_events && cv < th.interval_cv || spectral {
+    let enough_events = n_events >= th.min_events;
+    let time = if periodic || enough_events && cv < th.interval_cv {
         Judgement::Regular
     } else if enough_events {
         Judgement::Irregular
@@ -328,14 +568,20 @@ fn decide(intervals: &[f64], dists: &[f64], curved: &[bool], bend: f64, spec: &S
         Judgement::Undetermined
     };
     let spread = dists.iter().sum::<f64>() / dists.len().max(1) as f64;
+    let spread_th = if periodic { th.fold_spread } else { th.shape_spread };
     let shape = if dists.len() < th.min_cycles {
         Judgement::Undetermined
-    } else if spread < th.shape_spread {
+    } else if spread < spread_th {
         Judgement::Regular
     } else {
         Judgement::Irregular
     };
-    let frac = curved.iter().filter(|c| **c).count() as f64 / curved.len().max(1) as f64;
+    let curved: Vec<StageFit> = stages
+        .iter()
+        .map(|s| StageFit { curved: s.delta_bic > th.curvature_bic * curvature_scale && s.effect > th.curvature_effect * curvature_scale, ..*s })
+        .collect();
+    let frac = curved.iter().filter(|s| s.curved).count() as f64 / curved.len().max(1) as f64;
+    let bend = bend_consistency(&curved).unwrap_or(0.0);
     let curvature = if curved.len() < th.min_cycles {
         Judgement::Undetermined
     } else if frac > th.curved_fraction && bend > th.bend_consistency {
@@ -343,23 +589,20 @@ fn decide(intervals: &[f64], dists: &[f64], curved: &[bool], bend: f64, spec: &S
     } else {
         Judgement::Straight
     };
-    let undetermined = |why: String, more: f64| Decision {
-        region: Region::Undetermined,
-        time,
-        shape,
-        curvature,
-        reason: why,
-        more: Some(more),
-    };
+    let undetermined = |why: String, more: f64| Decision { region: Region::Undetermined, time, shape, curvature, reason: why, more: Some(more), finer: None };
     if time == Judgement::Undetermined {
-        let have = (n_events as f64).max(1.0);
         return undetermined(
-            format!("{n_events} slip event(s) and no clear spectral peak: a time judgement needs {} events", th.min_events),
-            th.min_events as f64 / have,
+            format!("{n_events} main slip(s) and no period: a time judgement needs {} slips or {} periods", th.min_events, th.min_periods),
+            th.min_events as f64 / (n_events as f64).max(1.0),
         );
     }
+    let time_why = if periodic {
+        format!("autocorrelation {acf:.2} at the period {:.1} samples", m.periodicity.as_ref().map_or(0.0, |p| p.period))
+    } else {
+        format!("interval CV {cv:.2} over {n_events} main slips")
+    };
     if time == Judgement::Irregular && curvature == Judgement::Curved {
-        return Decision { region: Region::III, time, shape, curvature, reason: format!("irregular in time (interval CV {cv:.2}) with curved stages ({:.0} % curved)", 100.0 * frac), more: None };
+        return out(Region::III, time, shape, curvature, format!("irregular in time ({time_why}) with curved loading ({:.0} % of stick stages curved)", 100.0 * frac));
     }
     if shape == Judgement::Undetermined {
         return undetermined(
@@ -374,12 +617,12 @@ fn decide(intervals: &[f64], dists: &[f64], curved: &[bool], bend: f64, spec: &S
         _ => Region::II,
     };
     let reason = format!(
-        "{} in time ({}), {} in shape (spread {spread:.3})",
+        "{} in time ({time_why}), {} in shape (spread {spread:.3}, {})",
         if time == Judgement::Regular { "regular" } else { "irregular" },
-        if spectral { format!("spectral peak {:.0}× red noise", spec.prominence) } else { format!("interval CV {cv:.2}") },
         if shape == Judgement::Regular { "regular" } else { "irregular" },
+        if periodic { "folded at the period" } else { "cut at main slips" },
     );
-    Decision { region, time, shape, curvature, reason, more: None }
+    out(region, time, shape, curvature, reason)
 }
 
 /// The streaming form: push samples as they are produced; the label is recomputed on the

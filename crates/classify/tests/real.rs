@@ -1,5 +1,5 @@
 //! The real recordings of ../shared/signals/data (PROVENANCE.md): every one classifies without
-//! error, and where the source states a regime the time judgement agrees with it. Skips, saying
+//! error, and where the source states a regime the label agrees with it. Skips, saying
 //! so, when the folder is absent (a fresh clone outside the workplace).
 
 use std::path::PathBuf;
@@ -29,14 +29,16 @@ fn real_recordings_classify_without_error() {
         }
         let l = read_signal(&p, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
         let r = classify(&l.signal, &Thresholds::default());
-        println!("{name}: {} ({:?} time, {:?} shape, {:?}), confidence {:.2}", r.region, r.time, r.shape, r.curvature, r.confidence);
+        println!(
+            "{name}: {} ({:?} time, {:?} shape, {:?}), confidence {:.2}; {}; {} main slips, {} secondary",
+            r.region, r.time, r.shape, r.curvature, r.confidence, r.reason, r.events, r.secondary_events
+        );
         // What the source itself states (PROVENANCE.md).
         if name.contains("k168_v4300") {
             assert_eq!(r.time, Judgement::Regular, "{name}: an inertial oscillation is regular in time");
         }
         if name.contains("k2254_v42") {
-            assert_ne!(r.time, Judgement::Regular, "{name}: continuous sliding has no characteristic time");
-            assert!(!matches!(r.region, Region::IV | Region::V), "{name}: continuous sliding has no regular stick-slip shape");
+            assert_eq!(r.region, Region::Steady, "{name}: the source calls it continuous sliding");
         }
         seen += 1;
     }

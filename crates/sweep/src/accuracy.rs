@@ -165,11 +165,12 @@ fn analyse(rows: &[slipmap_engine::Sample], fraction: f64, wall_s: f64) -> RunRe
     let (mut intervals, mut drops, mut region) = (Vec::new(), Vec::new(), Region::Undetermined);
     if f.len() >= slipmap_classify::MIN_SAMPLES {
         let dt = (rows[rows.len() - 1].t_s - rows[0].t_s) / (rows.len() - 1) as f64;
-        let x = features::running_median(&f, th.median_half);
-        let ev = features::events(&x, th.event_noise_factor * features::noise_floor(&x));
-        intervals = ev.windows(2).map(|w| (w[1].peak - w[0].peak) as f64 * dt).collect();
-        drops = ev.iter().map(|e| x[e.peak] - x[e.trough]).collect();
-        region = classify(&ShearSignal { t0: rows[0].t_s, dt, values: f.clone() }, &th).region;
+        // The classifier's own main slips, on its own denoised signal.
+        let r = classify(&ShearSignal { t0: rows[0].t_s, dt, values: f.clone() }, &th);
+        let x = &r.detail.denoised;
+        intervals = r.detail.events.windows(2).map(|w| (w[1].peak - w[0].peak) as f64 * dt).collect();
+        drops = r.detail.events.iter().map(|e| x[e.peak] - x[e.trough]).collect();
+        region = r.region;
     }
     RunResult { wall_s: wall_s * fraction, mu_eff: m / mean(&fy), sd, intervals, drops, region }
 }

@@ -19,7 +19,7 @@ fn list(cells: &[&DiagramCell]) -> String {
 
 fn counts(d: &Diagram) -> String {
     let mut s = Vec::new();
-    for r in [Region::I, Region::II, Region::III, Region::IV, Region::V, Region::Undetermined] {
+    for r in Region::OUTCOMES.into_iter().chain([Region::Undetermined]) {
         let n = d.cells.iter().filter(|c| c.region == r).count();
         if n > 0 {
             s.push(format!("{n}×{r}"));

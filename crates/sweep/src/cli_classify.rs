@@ -26,7 +26,7 @@ pub struct ClassifyArgs {
     /// else the second numeric column). E.g. `f_spring_dyn` for the spring force.
     #[arg(long, value_name = "NAME|N")]
     pub force_col: Option<String>,
-    /// Print the full report as JSON (schema `slipmap-classify/1`, see README); with several files,
+    /// Print the full report as JSON (schema `slipmap-classify/2`, see README); with several files,
     /// JSON Lines: one compact report per line, in the order given (a file that cannot be read is
     /// a line {"input": {...}, "error": "..."}).
     #[arg(long)]
@@ -34,8 +34,8 @@ pub struct ClassifyArgs {
     /// Force values written as NaN are missing values: interpolate over them (and say how many).
     #[arg(long)]
     pub interpolate_nan: bool,
-    /// Draw the signal, its events and stage fits, and its spectrum into this PNG (one file only;
-    /// missing folders are created).
+    /// Draw the signal, its main slips and secondary drops, stage fits and autocorrelation into this
+    /// PNG (one file only; missing folders are created).
     #[arg(long, value_name = "FILE.png")]
     pub plot: Option<PathBuf>,
     /// Also write one CSV row per file here: file, region, confidence, judgements, counts, the
@@ -207,20 +207,37 @@ fn classify_one(file: &Path, shown: &str, opts: &ReadOptions, a: &ClassifyArgs, 
 }
 
 fn summary(file: &Path, r: &Report) -> String {
-    let j = |c: &slipmap_classify::Compared| {
-        format!("{:.3} ({} {} {:.3}: {})", c.value, if c.passes { "passes," } else { "fails," }, c.passes_when, c.threshold, if c.passes { "yes" } else { "no" })
+    let j = |c: &slipmap_classify::Compared| match c.value {
+        Some(v) => format!("{v:.3} ({} {} {:.3})", if c.passes { "passes," } else { "fails," }, c.passes_when, c.threshold),
+        None => "not computed".to_string(),
     };
     let mut s = format!("{}: region {} (confidence {:.2})\n", file.display(), r.region, r.confidence);
     s += &format!("  because: {}\n", r.reason);
     if let Some(m) = r.more_signal_needed {
         s += &format!("  needs a signal about {m:.1}× longer for a judgement\n");
     }
-    s += &format!("  time:      {:?}; interval CV {}; spectral peak {:.4} (1/time unit), {:.1}× red noise, {:.0} % of variance\n",
-        r.time, j(&r.interval_cv), r.spectral_peak_frequency, r.spectral_prominence.value, 100.0 * r.spectral_share.value);
-    s += &format!("  shape:     {:?}; spread {}\n", r.shape, j(&r.shape_spread));
-    s += &format!("  curvature: {:?}; curved fraction {}; bend consistency {:.2}\n", r.curvature, j(&r.curved_fraction), r.bend_consistency.value);
-    s += &format!("  {} samples, {} events, {} cycles, {} stages fitted, {:.1} spectral periods, noise floor {:.3e}\n",
-        r.samples, r.events, r.cycles, r.stages_tested, r.periods, r.noise_floor);
+    if let Some(m) = r.finer_sampling_needed {
+        s += &format!("  needs sampling about {m:.1}× finer for a judgement\n");
+    }
+    let period = match (r.period, r.period_method) {
+        (Some(p), Some(how)) => format!("period {p:.4} (time unit) by {how}"),
+        _ => "no period".to_string(),
+    };
+    s += &format!("  time:      {:?}; {period}; autocorrelation {}; interval CV {}\n", r.time, j(&r.autocorrelation), j(&r.interval_cv));
+    s += &format!("  shape:     {:?}; spread {}{}\n", r.shape, j(&r.shape_spread), r.shape_method.map_or(String::new(), |m| format!(", {m}")));
+    s += &format!("  curvature: {:?}; curved stick stages {}; bend consistency {}\n", r.curvature, j(&r.curved_fraction), j(&r.bend_consistency));
+    s += &format!("  steady:    fluctuation {}; main drop / noise {}\n", j(&r.fluctuation), j(&r.slip_to_noise));
+    s += &format!(
+        "  {} samples, {} main slips, {} secondary drops, {} cycles, {} stages fitted, {} samples per cycle, filter half width {}, noise floor {:.3e}\n",
+        r.samples,
+        r.events,
+        r.secondary_events,
+        r.cycles,
+        r.stages_tested,
+        r.samples_per_cycle.map_or("–".into(), |v| format!("{v:.1}")),
+        r.filter_half_width,
+        r.noise_floor
+    );
     s
 }
 
@@ -232,17 +249,15 @@ pub fn font() {
     });
 }
 
-/// Signal (raw grey, denoised black) with event peaks (red) and troughs (blue) and the stage fits
-/// (curved: orange, straight: green) above; the Welch spectrum with its red-noise background below.
-/// Axes are named from the columns read (`axes`: time, force), with units for slipmap's own.
-/// Legends sit beside the charts; on long records every k-th event marker is drawn (the legend
-/// says k).
+/// Signal (raw grey, denoised black) with main-slip peaks (red) and troughs (blue), secondary drops
+/// (small grey rings: shoulders, ringing) and the stick-stage fits (curved: orange, straight: green)
+/// above; the autocorrelation with the period found below. Axes are named from the columns read
+/// (`axes`: time, force), with units for slipmap's own. Legends sit beside the charts; on long
+/// records every k-th event marker is drawn (the legend says k).
 pub fn plot(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, &str)) -> anyhow::Result<()> {
-    use crate::axes::{column_axis, draw_legend, log_ticks, tick_label, Mark};
-    use plotters::coord::combinators::BindKeyPoints;
+    use crate::axes::{column_axis, draw_legend, Mark};
     font();
     let (time_axis, force_axis) = (column_axis(axes.0), column_axis(axes.1));
-    let per_time = if axes.0 == "t_s" { "1/s".to_string() } else { format!("1/unit of {}", axes.0) };
     let root = BitMapBackend::new(path, (1400, 900)).into_drawing_area();
     root.fill(&WHITE)?;
     let (top, bottom) = root.split_vertically(560);
@@ -267,8 +282,11 @@ pub fn plot(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, &str)) -> a
     // At most ~300 markers of each kind: more only hide the signal under them.
     let every = r.detail.events.len().div_ceil(300).max(1);
     let shown = r.detail.events.iter().step_by(every);
-    c.draw_series(shown.clone().map(|e| Circle::new((t(e.peak), x[e.peak]), 3, RED.filled())))?;
-    c.draw_series(shown.map(|e| Circle::new((t(e.trough), x[e.trough]), 3, BLUE.filled())))?;
+    c.draw_series(shown.clone().map(|e| Circle::new((t(e.peak), x[e.peak]), 4, RED.filled())))?;
+    c.draw_series(shown.map(|e| Circle::new((t(e.trough), x[e.trough]), 4, BLUE.filled())))?;
+    let every2 = r.detail.secondary.len().div_ceil(300).max(1);
+    let ring = RGBColor(110, 110, 110);
+    c.draw_series(r.detail.secondary.iter().step_by(every2).map(|e| Circle::new((t(e.trough), x[e.trough]), 3, ring.stroke_width(1))))?;
     for st in &r.detail.stages {
         let colour = if st.curved { orange } else { green };
         let len = (st.end - st.start).max(1);
@@ -280,43 +298,38 @@ pub fn plot(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, &str)) -> a
         c.draw_series(LineSeries::new(pts, colour.stroke_width(2)))?;
     }
     let thinned = if every > 1 { format!(" (1 in {every} shown)") } else { String::new() };
+    let thinned2 = if every2 > 1 { format!(" (1 in {every2} shown)") } else { String::new() };
     draw_legend(
         &top_key,
         &[
             ("signal as read".into(), Mark::Line(grey, 1)),
             ("denoised (running median)".into(), Mark::Line(BLACK, 1)),
-            (format!("event peak{thinned}"), Mark::Dot(RED)),
-            (format!("event trough{thinned}"), Mark::Dot(BLUE)),
-            ("curved stage fit".into(), Mark::Line(orange, 2)),
-            ("straight stage fit".into(), Mark::Line(green, 2)),
+            (format!("main slip: peak{thinned}"), Mark::Dot(RED)),
+            (format!("main slip: trough{thinned}"), Mark::Dot(BLUE)),
+            (format!("secondary drop{thinned2}"), Mark::Dot(ring)),
+            ("curved stick fit".into(), Mark::Line(orange, 2)),
+            ("straight stick fit".into(), Mark::Line(green, 2)),
         ],
         60,
     )?;
-    if let Some(sp) = &r.detail.spectrum {
-        let pts: Vec<(f64, f64)> = sp.freqs.iter().zip(&sp.psd).skip(1).map(|(&f, &p)| (f, p.max(1e-300))).collect();
-        let bg: Vec<(f64, f64)> = sp.freqs.iter().zip(&sp.background).skip(1).map(|(&f, &p)| (f, p.max(1e-300))).collect();
-        let (fmin, fmax) = (pts.first().map_or(1e-3, |p| p.0), pts.last().map_or(1.0, |p| p.0));
-        let (pmin, pmax) = pts.iter().chain(&bg).fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
-        let (plo, phi) = (pmin.max(pmax * 1e-12), pmax * 2.0);
+    if let Some(p) = &r.detail.periodicity {
+        let lag = |k: usize| k as f64 * p.lag_step * sig.dt;
+        let pts: Vec<(f64, f64)> = p.acf.iter().enumerate().map(|(k, &a)| (lag(k), a)).collect();
+        let lmax = pts.last().map_or(1.0, |q| q.0).max(1e-300);
         let mut s = ChartBuilder::on(&bottom)
-            .caption(format!("Welch spectrum: peak {:.4} ({per_time}), {:.1}× the red-noise background", sp.peak_frequency, sp.prominence), ("sans-serif", 18))
+            .caption(
+                format!("autocorrelation: {:.2} at the period {:.4} ({}), above {} is regular", p.at_period, p.period * sig.dt, time_axis, r.autocorrelation.threshold),
+                ("sans-serif", 18),
+            )
             .margin(10)
             .x_label_area_size(40)
             .y_label_area_size(80)
-            .build_cartesian_2d(
-                (fmin..fmax).log_scale().with_key_points(log_ticks(fmin, fmax)),
-                (plo..phi).log_scale().with_key_points(log_ticks(plo, phi).into_iter().step_by(3).collect()),
-            )?;
-        s.configure_mesh()
-            .x_desc(format!("frequency ({per_time})"))
-            .y_desc(if axes.0 == "t_s" && axes.1.ends_with("_dyn") { "PSD (dyn² s)".to_string() } else { format!("PSD ({}² × {})", axes.1, axes.0) })
-            .x_label_formatter(&tick_label)
-            .y_label_formatter(&tick_label)
-            .label_style(("sans-serif", 14))
-            .draw()?;
+            .build_cartesian_2d(0.0..lmax, -1.0..1.05)?;
+        s.configure_mesh().x_desc(format!("lag: {time_axis}")).y_desc("autocorrelation").label_style(("sans-serif", 14)).draw()?;
         s.draw_series(LineSeries::new(pts, BLACK))?;
-        s.draw_series(LineSeries::new(bg, RED))?;
-        draw_legend(&bottom_key, &[("PSD".into(), Mark::Line(BLACK, 1)), ("AR(1) red-noise background".into(), Mark::Line(RED, 1))], 60)?;
+        let at = p.period * sig.dt;
+        s.draw_series(LineSeries::new(vec![(at, -1.0), (at, 1.05)], RED))?;
+        draw_legend(&bottom_key, &[("autocorrelation".into(), Mark::Line(BLACK, 1)), ("period found".into(), Mark::Line(RED, 1))], 60)?;
     }
     root.present()?;
     Ok(())

@@ -266,7 +266,7 @@ pub fn cell_hash(scene: &Scene) -> String {
     let mut h = Sha256::new();
     h.update(ENGINE_VERSION.as_bytes());
     h.update(CELL_RULES.as_bytes());
-    h.update(b"slipmap-classify/1");
+    h.update(slipmap_classify::SCHEMA.as_bytes());
     h.update(scene.to_toml().as_bytes());
     h.finalize().iter().take(16).map(|b| format!("{b:02x}")).collect()
 }

@@ -27,6 +27,7 @@ pub fn colour(r: Region) -> RGBColor {
         Region::III => RGBColor(44, 160, 44),
         Region::IV => RGBColor(148, 103, 189),
         Region::V => RGBColor(255, 127, 14),
+        Region::Steady => RGBColor(23, 190, 207),
         Region::Undetermined => RGBColor(150, 150, 150),
     }
 }
@@ -63,6 +64,8 @@ fn marker<DB: DrawingBackend>(region: Region, failed: bool, p: (i32, i32)) -> Dy
         Region::III => Cross::new(p, 9, col.stroke_width(4)).into_dyn(),
         Region::IV => Rectangle::new([(p.0 - 8, p.1 - 8), (p.0 + 8, p.1 + 8)], col.filled()).into_dyn(),
         Region::V => Circle::new(p, 9, col.stroke_width(3)).into_dyn(),
+        // Steady sliding (no stick-slip): an open diamond.
+        Region::Steady => PathElement::new(vec![(p.0, p.1 - 10), (p.0 + 10, p.1), (p.0, p.1 + 10), (p.0 - 10, p.1), (p.0, p.1 - 10)], col.stroke_width(3)).into_dyn(),
         Region::Undetermined => Circle::new(p, 4, col.filled()).into_dyn(),
     }
 }
@@ -126,7 +129,8 @@ where
         .into_iter()
         .map(|r| (r, false, format!("region {r}")))
         .collect();
-    rows.push((Region::Undetermined, false, "undetermined (too short)".into()));
+    rows.push((Region::Steady, false, "steady sliding".into()));
+    rows.push((Region::Undetermined, false, "undetermined (too short or coarse)".into()));
     rows.push((Region::Undetermined, true, "stopped: overlap > d/4".into()));
     for (k, (r, failed, label)) in rows.iter().enumerate() {
         let y = 80 + 32 * k as i32;

@@ -49,7 +49,7 @@ pub struct CellRecord {
     pub guard: Option<GuardStop>,
     /// Cover height change over the classified part (d): a packing that compacts is not stationary.
     pub cover_drift_d: f64,
-    /// The classifier reports (JSON schema slipmap-classify/1).
+    /// The classifier reports (JSON schema `slipmap_classify::SCHEMA`).
     pub report_grains: serde_json::Value,
     pub report_spring: serde_json::Value,
     /// The resolved scene (TOML).

@@ -331,7 +331,7 @@ fn markdown(a: &StoppingArgs, rule: &HoldRule, table: &[serde_json::Value], scor
          | region (long run) | runs | median | 90th pct. | max | only the whole run gives it |\n|---|---|---|---|---|---|\n",
         a.seeds, a.cycles, a.min_duration, a.max_duration, runs.len(), CELLS.len(), a.seeds
     );
-    let mut regions: Vec<Region> = Region::ALL.to_vec();
+    let mut regions: Vec<Region> = Region::OUTCOMES.to_vec();
     regions.push(Region::Undetermined);
     for r in regions {
         let of: Vec<&RunSummary> = runs.iter().filter(|x| x.region == r).collect();
@@ -414,7 +414,7 @@ fn plot(runs: &[RunSummary], path: &std::path::Path) -> anyhow::Result<()> {
         .build_cartesian_2d((0.1f64..xmax).log_scale(), 0.0..1.0f64)
         .map_err(e)?;
     cdf.configure_mesh().x_desc("expected cycles").y_desc("fraction of runs stable").label_style(("sans-serif", 12)).draw().map_err(e)?;
-    for region in Region::ALL.iter().chain(std::iter::once(&Region::Undetermined)) {
+    for region in Region::OUTCOMES.iter().chain(std::iter::once(&Region::Undetermined)) {
         let of: Vec<&RunSummary> = runs.iter().filter(|x| x.region == *region).collect();
         if of.is_empty() {
             continue;

@@ -181,7 +181,9 @@ fn classify_prints_a_summary_a_documented_json_and_a_plot() {
     for key in ["confidence", "time", "shape", "curvature", "events", "cycles", "periods", "input"] {
         assert!(!v[key].is_null(), "json lacks {key}");
     }
-    for feature in ["interval_cv", "spectral_prominence", "spectral_share", "shape_spread", "curved_fraction"] {
+    assert_eq!(v["schema"], "slipmap-classify/2");
+    assert_eq!(v["period_method"], "autocorrelation");
+    for feature in ["autocorrelation", "interval_cv", "shape_spread", "curved_fraction", "bend_consistency", "fluctuation", "slip_to_noise"] {
         assert!(v[feature]["threshold"].is_number(), "{feature} lacks its threshold");
         assert!(v[feature]["value"].is_number() || v[feature]["value"].is_null());
     }

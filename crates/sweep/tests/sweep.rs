@@ -78,7 +78,7 @@ fn diagram_bytes_do_not_depend_on_jobs_or_shards() {
     assert!(cells.iter().any(|c| c["kc"] == "inf"));
     for c in cells {
         let r = c["region"].as_str().unwrap();
-        assert!(["I", "II", "III", "IV", "V", "undetermined"].contains(&r));
+        assert!(["I", "II", "III", "IV", "V", "steady", "undetermined"].contains(&r));
         assert!(c["confidence"].is_number() && c["region_spring"].is_string());
     }
     // Three shards, merged: the same bytes.

@@ -1,0 +1,339 @@
+//! Labelled synthetic signals written from the paper's definitions (not from the classifier), in
+//! families like the signals the classifier meets (issue 11, item 7): calibration on one set of
+//! seeds, accuracy on another, never mixed.
+//!
+//! - **V** regular in shape and time: a fixed-period sawtooth; a washboard with a shoulder (a
+//!   rebound inside the fall) in every cycle, or a small one in some; a harmonic-rich fixed form;
+//!   spring-driven stick-slip with a ringing after every slip at fixed waits; a sine.
+//! - **IV** regular in shape, irregular in time: the sawtooth with log-normal waits (constant
+//!   loading rate, so drops follow the waits), or spring-driven slips with ringing at varying waits.
+//! - **I** regular in time, irregular in shape: a fixed period whose every cycle has a different
+//!   random form, or pulses at a fixed period whose height and form vary.
+//! - **II** irregular in time and shape: random waits *and* random forms, or strong red noise.
+//! - **III** curved (saturating) loading and S-shaped slips at irregular times, finely or coarsely
+//!   sampled.
+//! - **steady**: a flat force with small noise and rare spikes (no stick-slip).
+//!
+//! Samples per cycle: 10–20 for the coarse periodic families (sine, sawtooth, harmonic form),
+//! 25–60 for coarse III, 30–300 otherwise. Half of all signals get recording artefacts (impulsive
+//! spikes, ADC quantisation, a linear drift, a weak mains line), each with probability ½.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use slipmap_classify::{Region, ShearSignal};
+
+use std::f64::consts::{PI, TAU};
+
+/// Every truth the families have (the five regions and steady sliding).
+pub const TRUTHS: [Region; 6] = Region::OUTCOMES;
+
+/// A labelled signal and the name of its family.
+pub struct Labelled {
+    pub signal: ShearSignal,
+    pub family: &'static str,
+}
+
+fn gauss(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.gen_range(f64::MIN_POSITIVE..1.0);
+    let u2: f64 = rng.gen();
+    (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
+}
+
+fn lognormal(rng: &mut ChaCha8Rng, s: f64) -> f64 {
+    (s * gauss(rng) - 0.5 * s * s).exp()
+}
+
+/// One linear-loading cycle: `stick` samples rising by `rise`, then `slip` samples falling by
+/// `fall`, from `start`; optionally a shoulder (the fall stops at `at` of the fall, rebounds by
+/// `rebound` of it over `width` samples) and a damped ringing after the slip (`ring`: relative
+/// amplitude, period in samples).
+struct Cycle {
+    stick: usize,
+    slip: usize,
+    rise: f64,
+    fall: f64,
+    shoulder: Option<(f64, f64, usize)>,
+    ring: Option<(f64, f64)>,
+}
+
+fn push_cycle(v: &mut Vec<f64>, start: f64, c: &Cycle) -> f64 {
+    let base = v.len();
+    for k in 0..c.stick {
+        v.push(start + c.rise * k as f64 / c.stick as f64);
+    }
+    let top = start + c.rise;
+    match c.shoulder {
+        Some((at, rebound, width)) => {
+            let first = (c.slip / 2).max(1);
+            for k in 0..first {
+                v.push(top - c.fall * at * k as f64 / first as f64);
+            }
+            let low = top - c.fall * at;
+            for k in 0..width {
+                v.push(low + c.fall * rebound * k as f64 / width as f64);
+            }
+            let high = low + c.fall * rebound;
+            let rest = (c.slip - first).max(1);
+            for k in 0..rest {
+                v.push(high - (high - (top - c.fall)) * k as f64 / rest as f64);
+            }
+        }
+        None => {
+            for k in 0..c.slip {
+                v.push(top - c.fall * k as f64 / c.slip as f64);
+            }
+        }
+    }
+    let end = top - c.fall;
+    if let Some((amp, period)) = c.ring {
+        // The ringing rides on the next loading stage: added to the following samples later by
+        // the caller through `ringing`; here it is applied to this cycle's first samples instead
+        // (the ringing of the previous slip), so the record starts and ends cleanly.
+        let n = (3.0 * period) as usize;
+        for k in 0..n.min(c.stick) {
+            let t = k as f64 / period;
+            v[base + k] -= amp * c.fall * (-t).exp() * (TAU * t).cos() * (1.0 - k as f64 / n as f64);
+        }
+    }
+    end
+}
+
+fn cycles_and_spc(rng: &mut ChaCha8Rng, coarse: bool) -> (usize, f64) {
+    let cycles = rng.gen_range(20..60);
+    let per = if coarse { rng.gen_range(10.0..20.0) } else { rng.gen_range(30.0..300.0) };
+    (cycles, per)
+}
+
+/// Generate one labelled signal.
+pub fn generate(truth: Region, seed: u64) -> Labelled {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (truth as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03));
+    let amp = 10f64.powf(rng.gen_range(-3.0..3.0));
+    let time_unit = 10f64.powf(rng.gen_range(-3.0..2.0));
+    let noise = amp * rng.gen_range(0.003..0.02);
+    let mut v: Vec<f64> = Vec::new();
+    let family;
+    // The mean force: stick-slip rides on a friction level of one to five amplitudes.
+    let mut offset = amp * rng.gen_range(1.0..5.0);
+    let per;
+    match truth {
+        Region::V => {
+            let kind = rng.gen_range(0..5);
+            let coarse = matches!(kind, 0 | 2 | 4) && rng.gen_bool(0.3);
+            let (cycles, p) = cycles_and_spc(&mut rng, coarse);
+            per = p;
+            let len = |rng: &mut ChaCha8Rng| (per * (1.0 + 0.005 * gauss(rng))).round().max(10.0) as usize;
+            match kind {
+                0 | 1 | 3 => {
+                    family = ["V sawtooth", "V washboard with shoulders", "", "V spring with ringing"][kind];
+                    let stick_frac = rng.gen_range(0.75..0.92);
+                    let every = rng.gen_bool(0.5);
+                    let (at, rebound) = (rng.gen_range(0.3..0.6), rng.gen_range(0.1..0.25));
+                    let ring = (rng.gen_range(0.1..0.3), rng.gen_range(0.03..0.06) * per);
+                    for _ in 0..cycles {
+                        let l = len(&mut rng);
+                        let stick = (l as f64 * stick_frac) as usize;
+                        let slip = (l - stick).max(2);
+                        let shoulder = (kind == 1 && (every || rng.gen_bool(0.5)))
+                            .then(|| if every { (at, rebound, (0.04 * per) as usize + 1) } else { (at, 0.3 * rebound, (0.02 * per) as usize + 1) });
+                        let c = Cycle { stick, slip, rise: amp, fall: amp, shoulder, ring: (kind == 3 && ring.1 >= 4.0).then_some(ring) };
+                        push_cycle(&mut v, 0.0, &c);
+                    }
+                }
+                2 => {
+                    family = "V harmonic-rich form";
+                    let h = ((per / 4.0) as usize).clamp(2, 6);
+                    let a: Vec<(f64, f64)> = (1..=h).map(|k| (rng.gen_range(0.2..1.0) / k as f64, rng.gen_range(0.0..TAU))).collect();
+                    for _ in 0..cycles {
+                        let l = len(&mut rng);
+                        for k in 0..l {
+                            let u = k as f64 / l as f64;
+                            v.push(amp * a.iter().enumerate().map(|(j, (c, ph))| c * (TAU * (j + 1) as f64 * u + ph).sin()).sum::<f64>());
+                        }
+                    }
+                }
+                _ => {
+                    family = "V sine";
+                    for _ in 0..cycles {
+                        let l = len(&mut rng);
+                        for k in 0..l {
+                            v.push(amp * 0.5 * (1.0 - (TAU * k as f64 / l as f64).cos()));
+                        }
+                    }
+                }
+            }
+        }
+        Region::IV => {
+            let spring = rng.gen_bool(0.5);
+            family = if spring { "IV spring with ringing, varying waits" } else { "IV sawtooth, log-normal waits" };
+            let (cycles, p) = cycles_and_spc(&mut rng, false);
+            per = p.max(40.0);
+            let stick_frac = rng.gen_range(0.75..0.92);
+            let spread = rng.gen_range(0.45..0.8);
+            let ring = (rng.gen_range(0.1..0.3), rng.gen_range(0.03..0.06) * per);
+            let slip = ((per * (1.0 - stick_frac)) as usize).max(3);
+            for _ in 0..cycles {
+                let f = lognormal(&mut rng, spread);
+                let stick = ((per * stick_frac * f) as usize).max(8);
+                let c = Cycle { stick, slip, rise: amp * f, fall: amp * f, shoulder: None, ring: (spring && ring.1 >= 4.0).then_some(ring) };
+                push_cycle(&mut v, 0.0, &c);
+            }
+        }
+        Region::I => {
+            let pulses = rng.gen_bool(0.5);
+            let (cycles, p) = cycles_and_spc(&mut rng, false);
+            per = p;
+            let len = per as usize;
+            if pulses {
+                family = "I pulses of varying height and form";
+                let hs = rng.gen_range(0.3..0.5);
+                for _ in 0..cycles {
+                    let a = amp * lognormal(&mut rng, hs);
+                    let width = rng.gen_range(0.1..0.3);
+                    let skew = rng.gen_range(0.2..0.8);
+                    let centre = 0.5 + rng.gen_range(-0.05..0.05);
+                    for k in 0..len {
+                        let u = k as f64 / len as f64 - centre;
+                        let w = if u < 0.0 { width * skew } else { width * (1.0 - skew) };
+                        v.push(a * (-(u / w).powi(2)).exp());
+                    }
+                }
+            } else {
+                family = "I fixed period, random forms";
+                for _ in 0..cycles {
+                    let a = amp * (1.0 + 0.35 * gauss(&mut rng)).max(0.3);
+                    let h2 = rng.gen_range(-0.6..0.6);
+                    let h3 = rng.gen_range(-0.5..0.5);
+                    let ph2 = rng.gen_range(0.0..TAU);
+                    let ph3 = rng.gen_range(0.0..TAU);
+                    let wiggle = rng.gen_range(0.05..0.25);
+                    let wf = rng.gen_range(4.0..9.0);
+                    for k in 0..len {
+                        let w = TAU * k as f64 / len as f64;
+                        v.push(a * 0.5 * (-w.cos() + h2 * (2.0 * w + ph2).sin() + h3 * (3.0 * w + ph3).sin() + wiggle * (wf * w).sin()));
+                    }
+                }
+            }
+        }
+        Region::II => {
+            let (cycles, p) = cycles_and_spc(&mut rng, false);
+            per = p;
+            if rng.gen_bool(0.3) {
+                family = "II red noise";
+                let rho: f64 = rng.gen_range(0.95..0.995);
+                let mut y = 0.0;
+                for _ in 0..(cycles as f64 * per) as usize {
+                    y = rho * y + amp * 0.2 * gauss(&mut rng);
+                    v.push(y);
+                }
+            } else {
+                family = "II random waits and forms";
+                let mut level: f64 = 0.0;
+                for _ in 0..cycles {
+                    let len = (per * lognormal(&mut rng, 0.7)).max(12.0) as usize;
+                    let rise = amp * lognormal(&mut rng, 0.6);
+                    let bend: f64 = rng.gen_range(-3.0..3.0);
+                    let bumps = rng.gen_range(0.0..0.4);
+                    let bf = rng.gen_range(2.0..7.0);
+                    let stick = (len as f64 * rng.gen_range(0.4..0.9)) as usize;
+                    let start = level;
+                    for k in 0..stick {
+                        let u = k as f64 / stick as f64;
+                        let shaped = if bend.abs() < 0.1 { u } else { ((bend * u).exp() - 1.0) / (bend.exp() - 1.0) };
+                        v.push(start + rise * (shaped + bumps * (bf * PI * u).sin()));
+                    }
+                    let top = start + rise;
+                    let fall = rise * rng.gen_range(0.5..1.5);
+                    let steps = rng.gen_range(1..4);
+                    let slip = len - stick;
+                    for k in 0..slip {
+                        let u = k as f64 / slip.max(1) as f64;
+                        let stair = ((u * steps as f64).floor() + ((u * steps as f64).fract() * 4.0).min(1.0)) / steps as f64;
+                        v.push(top - fall * stair);
+                    }
+                    level = (top - fall).clamp(-2.0 * amp, 2.0 * amp);
+                }
+            }
+        }
+        Region::III => {
+            let coarse = rng.gen_bool(0.3);
+            family = if coarse { "III saturating stages, coarse" } else { "III saturating stages" };
+            let cycles = rng.gen_range(20..60);
+            per = if coarse { rng.gen_range(25.0..60.0) } else { rng.gen_range(60.0..300.0) };
+            let spread = rng.gen_range(0.45..0.8);
+            for _ in 0..cycles {
+                let f = lognormal(&mut rng, spread);
+                let len = (per * f).max(16.0) as usize;
+                let tau = rng.gen_range(0.15..0.35);
+                let top = amp * (1.0 - (-f / tau).exp()).max(0.2);
+                let slip = (len as f64 * rng.gen_range(0.2..0.35)) as usize;
+                let stick = len - slip;
+                let norm = 1.0 - (-1.0 / tau).exp();
+                for k in 0..stick {
+                    let u = k as f64 / stick as f64;
+                    v.push(top * (1.0 - (-u / tau).exp()) / norm);
+                }
+                for k in 0..slip {
+                    let u = k as f64 / slip as f64;
+                    v.push(top * (1.0 - u * u * (3.0 - 2.0 * u)));
+                }
+            }
+        }
+        Region::Steady => {
+            family = "steady sliding with rare spikes";
+            per = rng.gen_range(30.0..300.0);
+            let n = (rng.gen_range(20.0..60.0) * per) as usize;
+            // Fluctuations of 0.5–5 % of the mean force, white or slightly correlated.
+            offset = amp;
+            let sd = amp * rng.gen_range(0.005..0.05);
+            let rho: f64 = if rng.gen_bool(0.5) { rng.gen_range(0.0..0.8) } else { 0.0 };
+            let mut y = 0.0;
+            for _ in 0..n {
+                y = rho * y + (1.0 - rho * rho).sqrt() * sd * gauss(&mut rng);
+                v.push(y);
+            }
+        }
+        Region::Undetermined => unreachable!(),
+    }
+    let n = v.len();
+    for y in &mut v {
+        *y += offset + noise * gauss(&mut rng);
+    }
+    // The signal's own spread, before artefacts (a mains line is scaled to it).
+    let mean = v.iter().sum::<f64>() / n as f64;
+    let sd = (v.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+    // Steady sliding always has its rare spikes; the others get artefacts half of the time.
+    let artefacts = rng.gen_bool(0.5);
+    let spikes = truth == Region::Steady || artefacts && rng.gen_bool(0.5);
+    if spikes {
+        for y in &mut v {
+            if rng.gen_bool(0.002) {
+                *y += amp * rng.gen_range(-0.5..0.5);
+            }
+        }
+    }
+    if artefacts && rng.gen_bool(0.5) {
+        // Linear drift of 0.2–1 amplitude over the record.
+        let d = amp * rng.gen_range(0.2..1.0) * if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+        for (k, y) in v.iter_mut().enumerate() {
+            *y += d * k as f64 / n as f64;
+        }
+    }
+    if artefacts && rng.gen_bool(0.5) {
+        // A weak mains line (1–2 % of the variance) at a frequency unrelated to the cycle.
+        let a = sd * rng.gen_range(0.14..0.2);
+        let f = rng.gen_range(2.5..4.5) / per.min(40.0);
+        let ph = rng.gen_range(0.0..TAU);
+        for (k, y) in v.iter_mut().enumerate() {
+            *y += a * (TAU * f * k as f64 + ph).sin();
+        }
+    }
+    if artefacts && rng.gen_bool(0.5) {
+        // ADC quantisation: a step of 1/40–1/10 of the amplitude (of the fluctuation, for steady).
+        let scale = if truth == Region::Steady { 0.2 * amp * 0.05 } else { amp };
+        let q = scale * rng.gen_range(0.025..0.1);
+        for y in &mut v {
+            *y = (*y / q).round() * q;
+        }
+    }
+    Labelled { signal: ShearSignal { t0: rng.gen_range(-10.0..10.0) * time_unit, dt: time_unit / per, values: v }, family }
+}

@@ -1,0 +1,89 @@
+//! The gallery (tests/gallery, issue 11 item 8): simulated signals of slipmap and of its LAMMPS
+//! twin, labelled by eye from their plots and the paper's definitions before this classifier ran
+//! on them (labels.csv, LABELLING.md). This test classifies every signal, prints the table (label
+//! by eye, label by the classifier, confidence, reason) and asserts that they agree on at least
+//! 90 % of the signals. "undetermined" by eye agrees only with undetermined.
+
+use std::io::Read;
+use std::path::PathBuf;
+
+use slipmap_classify::{classify, Region, ShearSignal, Thresholds};
+
+fn gallery() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/gallery"))
+}
+
+/// The signal `signals/<id>.csv.gz` (header `t_s,force_dyn`).
+fn read(id: &str) -> ShearSignal {
+    let path = gallery().join("signals").join(format!("{id}.csv.gz"));
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display())))
+        .read_to_string(&mut text)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let (mut t, mut f) = (Vec::new(), Vec::new());
+    for line in text.lines().skip(1) {
+        let mut it = line.split(',').map(|v| v.trim().parse::<f64>().unwrap_or_else(|e| panic!("{}: {line}: {e}", path.display())));
+        t.push(it.next().unwrap());
+        f.push(it.next().unwrap());
+    }
+    ShearSignal::from_pairs(&t, &f, &path.display().to_string()).unwrap()
+}
+
+/// The labels by eye: (id, label, reason).
+fn labels() -> Vec<(String, Region, String)> {
+    let text = std::fs::read_to_string(gallery().join("labels.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let (id, rest) = l.split_once(',').unwrap();
+            let (label, reason) = rest.split_once(',').unwrap();
+            let region = match label {
+                "I" => Region::I,
+                "II" => Region::II,
+                "III" => Region::III,
+                "IV" => Region::IV,
+                "V" => Region::V,
+                "steady" => Region::Steady,
+                "undetermined" => Region::Undetermined,
+                other => panic!("labels.csv: {id}: unknown label {other}"),
+            };
+            (id.to_string(), region, reason.trim_matches('"').to_string())
+        })
+        .collect()
+}
+
+/// The issue's target. It FAILS today (28 of 53, 52.8 %; README, "Gallery"), so it is not run by
+/// default: `cargo test -p slipmap-classify --test gallery -- --ignored --nocapture`.
+#[test]
+#[ignore = "fails: 28 of 53 (52.8 %) agree; the target is 90 % (issue 11 item 8, README 'Gallery')"]
+fn the_classifier_agrees_with_the_labels_by_eye_on_at_least_90_percent_of_the_gallery() {
+    let th = Thresholds::default();
+    let labels = labels();
+    assert!(labels.len() >= 40, "{} labels", labels.len());
+    let mut agree = 0;
+    println!("| id | by eye | classifier | confidence | classifier's reason |\n|---|---|---|---|---|");
+    for (id, eye, _) in &labels {
+        let r = classify(&read(id), &th);
+        let same = r.region == *eye;
+        agree += usize::from(same);
+        println!("| {id} | {eye} | {}{} | {:.2} | {} |", r.region, if same { "" } else { " ✗" }, r.confidence, r.reason);
+    }
+    let share = agree as f64 / labels.len() as f64;
+    println!("agreement: {agree} of {} ({:.1} %)", labels.len(), 100.0 * share);
+    assert!(share >= 0.9, "agreement {agree} of {} ({:.1} %)", labels.len(), 100.0 * share);
+}
+
+#[test]
+fn every_gallery_signal_is_read_and_classified_with_a_determined_or_explained_outcome() {
+    let th = Thresholds::default();
+    let labels = labels();
+    assert!(labels.len() >= 40, "{} labels", labels.len());
+    for (id, _, _) in &labels {
+        let r = classify(&read(id), &th);
+        assert!(!r.reason.is_empty(), "{id}");
+        if r.region == Region::Undetermined {
+            assert!(r.more_signal_needed.is_some() || r.finer_sampling_needed.is_some(), "{id}: {}", r.reason);
+        }
+    }
+}
