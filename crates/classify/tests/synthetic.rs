@@ -205,8 +205,14 @@ fn features_are_scale_free_in_time_and_force() {
 #[test]
 fn too_short_signals_are_undetermined_with_the_signal_needed() {
     let th = Thresholds::default();
-    let s = generate(Region::IV, 3).signal;
-    let short = ShearSignal { values: s.values[..s.values.len() / 12].to_vec(), ..s };
+    // Four loading ramps and slips at unequal waits: too few slips for a time judgement, and no
+    // period that fits 8 times.
+    let mut values = Vec::new();
+    for len in [300, 520, 410, 650] {
+        values.extend((0..len).map(|k| 2.0 + k as f64 / 300.0));
+        values.extend((0..20).map(|k| 2.0 + len as f64 / 300.0 * (1.0 - k as f64 / 20.0)));
+    }
+    let short = ShearSignal { t0: 0.0, dt: 0.01, values };
     let r = classify(&short, &th);
     assert_eq!(r.region, Region::Undetermined, "{}", r.reason);
     assert!(r.more_signal_needed.unwrap() > 1.0);
