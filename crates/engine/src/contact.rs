@@ -330,3 +330,75 @@ fn scatter<C: Cohesion, R: Rotation>(
         }
     }
 }
+
+/// One interacting pair's force, as the pair kernel computes it (see [`pair_forces`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairForce {
+    /// The pair's disks (world indices; i is mobile, i < j).
+    pub i: usize,
+    pub j: usize,
+    /// Branch vector from j's centre to i's (cm), the minimum image across the periodic x.
+    pub dx: f64,
+    pub dy: f64,
+    /// True while the disks overlap; false for a cohesion bond stretched past contact.
+    pub touching: bool,
+    /// Force on i by j (dyn); j feels its opposite (Newton's third law).
+    pub fx: f64,
+    pub fy: f64,
+    /// Normal component f · n, n the unit branch vector (dyn; repulsive > 0, a bond's pull < 0):
+    /// spring, dashpot and bond together (eqs. 1, 6).
+    pub f_normal: f64,
+    /// Tangential component along t = (−n_y, n_x) (dyn): the Cundall–Strack spring and its
+    /// dashpot after the Coulomb cap (eqs. 3–4). Disk i's torque from it is −r_i · f_t, j's −r_j · f_t.
+    pub f_tangential: f64,
+}
+
+/// Every interacting pair's force (touching, or held by a cohesion bond) at `w`'s positions and
+/// velocities with the springs and bonds of `nl`, computed by the step's own passes (gather, laws)
+/// on a copy of the history: nothing in `nl` changes. `dt` is the spring's increment as in the
+/// step: `contacts` with the same `dt` applies exactly these forces (tested); dt = 0 gives the
+/// springs at their stored elongation (LAMMPS `compute pair/local` semantics). Allocates; for
+/// output, never called by the step. `nl` must be current for `w` (see [`NeighborList::needs_rebuild`]).
+pub fn pair_forces<L, F, C, R, G, D>(w: &World, nl: &NeighborList, m: &Model<L, F, C, R, G, D>, dt: f64) -> Vec<PairForce>
+where
+    L: ContactLaw,
+    F: Friction,
+    C: Cohesion,
+    R: Rotation,
+{
+    assert!(checked_indices(nl, w.len()), "neighbour list is stale: rebuild it after changing the world");
+    let mut history = nl.clone();
+    let mut b = Block::new();
+    let mut out = Vec::new();
+    let np = nl.pj.len();
+    let mut k0 = 0;
+    while k0 < np {
+        let n = BLOCK.min(np - k0);
+        gather::<C, R>(w, &history, &m.cohesion, k0, n, &mut b);
+        laws(m, &mut history, k0, n, dt, &mut b);
+        for l in 0..n {
+            let k = k0 + l;
+            let (dx, dy, rsum) = (b.dx[l], b.dy[l], nl.rsum[k]);
+            let touching = dx * dx + dy * dy < rsum * rsum;
+            if !touching && !(C::ON && b.bond[l] != 0.0) {
+                continue;
+            }
+            let r = (dx * dx + dy * dy).sqrt();
+            let (nx, ny) = (dx / r, dy / r);
+            let (fx, fy) = (b.fx[l], b.fy[l]);
+            out.push(PairForce {
+                i: nl.pi[k] as usize,
+                j: nl.pj[k] as usize,
+                dx,
+                dy,
+                touching,
+                fx,
+                fy,
+                f_normal: fx * nx + fy * ny,
+                f_tangential: b.tor[l],
+            });
+        }
+        k0 += n;
+    }
+    out
+}

@@ -228,13 +228,32 @@ impl Engine {
     }
 
     fn refresh_neighbors(&mut self) -> Result<(), RunError> {
-        self.neighbors.rebuild(&self.world).map_err(|disk| RunError::NonFinite {
-            step: self.step,
-            time_s: self.time(),
-            disk,
-            x: self.world.x[disk],
-            y: self.world.y[disk],
-        })
+        self.neighbors.rebuild(&self.world).map_err(|disk| self.non_finite(disk))
+    }
+
+    fn non_finite(&self, disk: usize) -> RunError {
+        RunError::NonFinite { step: self.step, time_s: self.time(), disk, x: self.world.x[disk], y: self.world.y[disk] }
+    }
+
+    /// Each interacting pair's contact force at this instant (for output: the contact dump),
+    /// from the step's own law code and the stored springs and bonds, which are not changed:
+    /// positions and velocities as they are now, tangential springs at their stored elongation
+    /// (no increment: LAMMPS `compute pair/local` semantics). Summed per disk, these are exactly
+    /// the contact forces a force evaluation with no spring increment applies (tested). Outside
+    /// the step and only computed when called; a stale neighbour list is rebuilt on a copy.
+    pub fn contact_forces<L, F, C, R, G, D>(&self, m: &Model<L, F, C, R, G, D>) -> Result<Vec<crate::contact::PairForce>, RunError>
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        R: Rotation,
+    {
+        if self.neighbors.needs_rebuild(&self.world) {
+            let mut nl = self.neighbors.clone();
+            nl.rebuild(&self.world).map_err(|disk| self.non_finite(disk))?;
+            return Ok(crate::contact::pair_forces(&self.world, &nl, m, 0.0));
+        }
+        Ok(crate::contact::pair_forces(&self.world, &self.neighbors, m, 0.0))
     }
 
     /// v += a h (and ω += τ/I h) for the mobile disks; the cover's free directions likewise.

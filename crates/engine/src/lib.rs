@@ -60,6 +60,7 @@ pub mod world;
 
 pub use error::{EngineError, Overload, PairKind, Refusal, RunError, SceneError};
 pub use integrator::Engine;
+pub use contact::PairForce;
 pub use isa::Isa;
 pub use packing::{engine_from_packing, packing_key, prepare, Packing};
 
@@ -124,6 +125,24 @@ impl<S: Sink + ?Sized> ModelVisitor for Shear<'_, S> {
         }
         Ok(done)
     }
+}
+
+struct ContactForces<'a>(&'a Engine);
+
+impl ModelVisitor for ContactForces<'_> {
+    type Out = Result<Vec<contact::PairForce>, RunError>;
+    fn visit<L: ContactLaw, F: Friction, C: Cohesion, R: Rotation, G: Gravity, D: Drive>(
+        self,
+        m: Model<L, F, C, R, G, D>,
+    ) -> Self::Out {
+        self.0.contact_forces(&m)
+    }
+}
+
+/// Every interacting pair's force at the engine's current state under `plan`'s shear model
+/// ([`Engine::contact_forces`]), e.g. for a contact dump next to trajectory frames.
+pub fn contact_forces(plan: &Plan, engine: &Engine) -> Result<Vec<contact::PairForce>, RunError> {
+    dispatch(&plan.shear_model(), ContactForces(engine))
 }
 
 /// Shear `packing` as `plan` says, pushing rows into `sink`.
