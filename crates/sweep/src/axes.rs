@@ -46,6 +46,26 @@ pub fn tick_label(v: &f64) -> String {
     }
 }
 
+/// Labels for a linear axis over [lo, hi]: enough decimals for ticks about a twentieth of the
+/// span apart, trailing zeros dropped, and a tick at zero printed `0`: floating-point noise
+/// (−1e-17, −0.0) never shows as "-0.0".
+pub fn linear_tick_label(lo: f64, hi: f64) -> impl Fn(&f64) -> String {
+    let span = (hi - lo).abs();
+    let decimals = if span > 0.0 && span.is_finite() { (-(span / 20.0).log10()).ceil().clamp(0.0, 12.0) as usize } else { 3 };
+    move |v: &f64| {
+        if v.abs() <= 1e-9 * span || *v == 0.0 {
+            return "0".into();
+        }
+        let s = format!("{v:.decimals$}");
+        let s = if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+        if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+            "0".into()
+        } else {
+            s
+        }
+    }
+}
+
 /// An axis name with its unit, from a signal column's name: slipmap's own `t_s` is "time (s)",
 /// its `f_res_dyn` "force (dyn)" (and its other forces likewise); any other column is named as
 /// the file names it.
@@ -78,6 +98,19 @@ mod tests {
         assert_eq!(unique, labels);
         assert_eq!(tick_label(&9.9999999e-5), "1e-4");
         assert_eq!(tick_label(&100.00000001), "100");
+    }
+
+    #[test]
+    fn linear_ticks_never_print_minus_zero() {
+        let f = linear_tick_label(-0.15, 0.72);
+        assert_eq!(f(&-2.7755575615628914e-17), "0");
+        assert_eq!(f(&-0.0), "0");
+        assert_eq!(f(&0.35000000000000003), "0.35");
+        assert_eq!(f(&-0.1), "-0.1");
+        let t = linear_tick_label(4.0, 16.0);
+        assert_eq!((t(&6.0), t(&12.5), t(&-1e-15)), ("6".to_string(), "12.5".to_string(), "0".to_string()));
+        let wide = linear_tick_label(-3.0e4, 2.0e4);
+        assert_eq!((wide(&-10000.0), wide(&-3.6e-12)), ("-10000".to_string(), "0".to_string()));
     }
 
     #[test]

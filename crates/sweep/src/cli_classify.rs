@@ -255,7 +255,7 @@ pub fn font() {
 /// (`axes`: time, force), with units for slipmap's own. Legends sit beside the charts; on long
 /// records every k-th event marker is drawn (the legend says k).
 pub fn plot(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, &str)) -> anyhow::Result<()> {
-    use crate::axes::{column_axis, draw_legend, Mark};
+    use crate::axes::{column_axis, draw_legend, linear_tick_label, Mark};
     font();
     let (time_axis, force_axis) = (column_axis(axes.0), column_axis(axes.1));
     let root = BitMapBackend::new(path, (1400, 900)).into_drawing_area();
@@ -274,7 +274,13 @@ pub fn plot(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, &str)) -> a
         .x_label_area_size(40)
         .y_label_area_size(80)
         .build_cartesian_2d(t(0)..t(n - 1), (lo - pad)..(hi + pad))?;
-    c.configure_mesh().x_desc(time_axis.as_str()).y_desc(force_axis.as_str()).label_style(("sans-serif", 14)).draw()?;
+    c.configure_mesh()
+        .x_desc(time_axis.as_str())
+        .y_desc(force_axis.as_str())
+        .x_label_formatter(&linear_tick_label(t(0), t(n - 1)))
+        .y_label_formatter(&linear_tick_label(lo - pad, hi + pad))
+        .label_style(("sans-serif", 14))
+        .draw()?;
     let stride = (n / 20000).max(1);
     let (grey, orange, green) = (RGBColor(190, 190, 190), RGBColor(240, 140, 0), RGBColor(0, 160, 60));
     c.draw_series(LineSeries::new((0..n).step_by(stride).map(|k| (t(k), sig.values[k])), grey))?;

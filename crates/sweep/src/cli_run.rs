@@ -37,6 +37,11 @@ pub struct RunArgs {
     /// velocity, radius, angular velocity, force (dyn), torque (dyn cm) and contact count.
     #[arg(long, value_name = "N")]
     pub dump_every: Option<u64>,
+    /// With --dump-every: also write DIR/contacts.dump (LAMMPS "dump local" text, one frame per
+    /// frames.xyz frame): every interacting pair's ids, normal and tangential force (dyn), force
+    /// on the first disk (dyn) and branch vector (cm), for force chains in OVITO or a script.
+    #[arg(long)]
+    pub dump_contacts: bool,
 
     /// Write DIR/snapshot.png: the cell at the end of the run with its force chains.
     #[arg(long)]
@@ -73,7 +78,7 @@ pub fn warn_cost(what: &str, estimated_wall_s: f64) {
 }
 
 /// What `run` writes into its folder; a rerun removes them all first.
-const RUN_PRODUCTS: [&str; 5] = ["signal.csv", "signal.csv.partial", "run.json", "frames.xyz", "snapshot.png"];
+const RUN_PRODUCTS: [&str; 6] = ["signal.csv", "signal.csv.partial", "run.json", "frames.xyz", "contacts.dump", "snapshot.png"];
 
 #[derive(Args, Debug)]
 pub struct ExportArgs {
@@ -115,6 +120,9 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     if a.dump_every == Some(0) {
         return Err(input_error(anyhow!("--dump-every 0: expected a number of steps >= 1")));
     }
+    if a.dump_contacts && a.dump_every.is_none() {
+        return Err(input_error(anyhow!("--dump-contacts: the contacts are dumped with the frames; add --dump-every N (steps)")));
+    }
     // Where the output goes is checked before anything runs: a bad place is bad input (exit 2).
     let place = |e: std::io::Error, what: &Path| input_error(anyhow!("--out {}: cannot write {}: {e}", a.out.display(), what.display()));
     let _lock = crate::lock::lock_folder(&a.out)?;
@@ -151,11 +159,21 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
         Ok(BufWriter::new(fs::File::create(&p).map_err(|e| place(e, &p))?))
     };
     let mut frames = a.dump_every.map(|_| create("frames.xyz")).transpose()?;
-    let mut frame_error = None;
+    let mut contacts = if a.dump_contacts { Some(create("contacts.dump")?) } else { None };
+    let (mut frame_error, mut contact_error) = (None, None);
     let mut observer = |e: &slipmap_engine::Engine| {
         if let Some(f) = frames.as_mut() {
             if let Err(err) = crate::frames::write_xyz_frame(f, e) {
                 frame_error.get_or_insert(err);
+            }
+        }
+        if let Some(f) = contacts.as_mut() {
+            // The engine's own pair kernel reports the forces (no force law here).
+            let written = slipmap_engine::contact_forces(&plan, e)
+                .map_err(std::io::Error::other)
+                .and_then(|pairs| crate::frames::write_contact_frame(f, e, &pairs));
+            if let Err(err) = written {
+                contact_error.get_or_insert(err);
             }
         }
     };
@@ -170,7 +188,11 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     if let Some(err) = frame_error {
         return Err(anyhow!(err).context("cannot write frames.xyz").into());
     }
+    if let Some(err) = contact_error {
+        return Err(anyhow!(err).context("cannot write contacts.dump").into());
+    }
     drop(frames);
+    drop(contacts);
     if a.snapshot {
         let origin = match (&a.scene.scene, &a.scene.preset) {
             (Some(f), _) => format!("scene {}", f.display()),

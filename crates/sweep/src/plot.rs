@@ -8,7 +8,7 @@ use plotters::prelude::*;
 use slipmap_classify::Region;
 use slipmap_engine::Stiffness;
 
-use crate::axes::{log_ticks, tick_label};
+use crate::axes::{linear_tick_label, log_ticks, tick_label};
 use crate::runner::Diagram;
 use plotters::coord::combinators::BindKeyPoints;
 
@@ -187,7 +187,8 @@ pub struct Example {
     pub f: Vec<f64>,
 }
 
-/// Figure 5: example signals of regions II, IV and III stacked, each normalised to its range.
+/// Figure 5: example signals of regions II, IV and III stacked, each on its own force range
+/// (padded so no stroke is clipped), each with its key beside the chart.
 pub fn plot_examples(examples: &[Example], missing: &[Region], out_stem: &Path) -> anyhow::Result<()> {
     crate::cli_classify::font();
     let png = out_stem.with_extension("png");
@@ -210,19 +211,30 @@ where
     };
     let areas = root.titled(&title, ("sans-serif", 20)).map_err(e)?;
     let panels = areas.split_evenly((examples.len().max(1), 1));
-    for (ex, area) in examples.iter().zip(panels.iter()) {
+    for (ex, panel) in examples.iter().zip(panels.iter()) {
+        let (area, key) = panel.split_horizontally(panel.dim_in_pixel().0 as i32 - 150);
         let (lo, hi) = ex.f.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        let (lo, hi) = if lo.is_finite() { (lo, hi.max(lo + 1e-12)) } else { (0.0, 1.0) };
+        let pad = 0.05 * (hi - lo);
         let t0 = ex.t.first().copied().unwrap_or(0.0);
         let t1 = ex.t.last().copied().unwrap_or(1.0).max(t0 + 1e-9);
-        let mut c = ChartBuilder::on(area)
+        let mut c = ChartBuilder::on(&area)
             .caption(&ex.label, ("sans-serif", 15))
             .margin(8)
             .x_label_area_size(30)
             .y_label_area_size(60)
-            .build_cartesian_2d(t0..t1, lo..hi.max(lo + 1e-12))
+            .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
             .map_err(e)?;
-        c.configure_mesh().x_desc("t (s)").y_desc("F_res (dyn)").label_style(("sans-serif", 12)).draw().map_err(e)?;
+        c.configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("F_res (dyn)")
+            .x_label_formatter(&linear_tick_label(t0, t1))
+            .y_label_formatter(&linear_tick_label(lo - pad, hi + pad))
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(e)?;
         c.draw_series(LineSeries::new(ex.t.iter().copied().zip(ex.f.iter().copied()), colour(ex.region).stroke_width(2))).map_err(e)?;
+        crate::axes::draw_legend(&key, &[(format!("F_res, region {}", ex.region), crate::axes::Mark::Line(colour(ex.region), 2))], 40)?;
     }
     root.present().map_err(e)?;
     Ok(())

@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use anyhow::anyhow;
 use clap::Args;
 use plotters::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use slipmap_classify::{Region, Streaming, Thresholds};
 use slipmap_engine::Stiffness;
 
@@ -44,6 +44,9 @@ pub struct StoppingArgs {
     /// Cells run in parallel.
     #[arg(long, default_value_t = 2, value_parser = crate::at_least_one)]
     pub jobs: usize,
+    /// Only redraw OUT/stopping.png from OUT/stopping.json (no run).
+    #[arg(long)]
+    pub replot: bool,
 }
 
 /// (sweep, K_c g/s² or ∞, rate d/s): cells whose label in the quick diagrams of the earlier rule
@@ -136,7 +139,7 @@ fn replay(run: &Run, (from, to): (f64, f64), rule: &Rule) -> (Outcome, Vec<(f64,
     (Outcome { region: st.report().region, end_s, stopped }, evals)
 }
 
-#[derive(Serialize)]
+#[derive(Serialize, Deserialize)]
 struct RunSummary {
     sweep: String,
     kc: String,
@@ -180,6 +183,16 @@ pub fn run(a: StoppingArgs) -> Result<(), Failure> {
         )));
     }
     let _lock = crate::lock::lock_folder(&a.out)?;
+    if a.replot {
+        let path = a.out.join("stopping.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| crate::input_error(anyhow!("{}: cannot read: {e}", path.display())))?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| crate::input_error(anyhow!("{}: {e}", path.display())))?;
+        let runs: Vec<RunSummary> =
+            serde_json::from_value(v["runs"].clone()).map_err(|e| crate::input_error(anyhow!("{}: `runs`: {e}", path.display())))?;
+        plot(&runs, &a.out.join("stopping.png"))?;
+        eprintln!("redrew {}", a.out.join("stopping.png").display());
+        return Ok(());
+    }
     let runs = long_runs(&a)?;
     // The reference label and the cycles to stability, per run.
     let summaries: Vec<RunSummary> = runs
@@ -380,21 +393,38 @@ fn markdown(a: &StoppingArgs, rule: &HoldRule, table: &[serde_json::Value], scor
     s
 }
 
+/// Left: each long run's streaming label over time (bars in the region's colour, pale while the
+/// confidence is below 0.8, a dot for the long run's final label); right: the fraction of runs
+/// whose label has stopped changing, per final region. Both keys sit in a strip below the
+/// charts, never on the data; cycles are expected slip cycles, d/V each.
 fn plot(runs: &[RunSummary], path: &std::path::Path) -> anyhow::Result<()> {
-    crate::cli_classify::font();
+    use crate::axes::{draw_legend, linear_tick_label, log_ticks, tick_label, Mark};
     use crate::plot::drawing_error as e;
-    let root = BitMapBackend::new(path, (1500, 800)).into_drawing_area();
+    use plotters::coord::combinators::BindKeyPoints;
+    crate::cli_classify::font();
+    let root = BitMapBackend::new(path, (1500, 960)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
-    let (left, right) = root.split_horizontally(900);
+    let (charts, keys) = root.split_vertically(800);
+    let (left, right) = charts.split_horizontally(900);
+    let (left_key, right_key) = keys.split_horizontally(900);
     let xmax = runs.iter().flat_map(|r| r.evaluations.last().map(|e| e.0)).fold(1.0f64, f64::max) * 1.2;
+    let n_runs = runs.len().max(1) as f64;
     let mut chart = ChartBuilder::on(&left)
         .caption("streaming label of each long run (row), final label at the right", ("sans-serif", 17))
         .margin(12)
         .x_label_area_size(38)
         .y_label_area_size(40)
-        .build_cartesian_2d((0.1f64..xmax).log_scale(), 0.0..runs.len() as f64)
+        .build_cartesian_2d((0.1f64..xmax).log_scale().with_key_points(log_ticks(0.1, xmax)), 0.0..n_runs)
         .map_err(e)?;
-    chart.configure_mesh().x_desc("expected cycles after the discarded start").y_desc("run").label_style(("sans-serif", 12)).draw().map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("expected cycles (d/V) after the discarded start")
+        .y_desc("run (row)")
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&linear_tick_label(0.0, n_runs))
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(e)?;
     for (i, r) in runs.iter().enumerate() {
         let y = i as f64;
         for w in r.evaluations.windows(2) {
@@ -411,9 +441,17 @@ fn plot(runs: &[RunSummary], path: &std::path::Path) -> anyhow::Result<()> {
         .margin(12)
         .x_label_area_size(38)
         .y_label_area_size(45)
-        .build_cartesian_2d((0.1f64..xmax).log_scale(), 0.0..1.0f64)
+        .build_cartesian_2d((0.1f64..xmax).log_scale().with_key_points(log_ticks(0.1, xmax)), 0.0..1.0f64)
         .map_err(e)?;
-    cdf.configure_mesh().x_desc("expected cycles").y_desc("fraction of runs stable").label_style(("sans-serif", 12)).draw().map_err(e)?;
+    cdf.configure_mesh()
+        .x_desc("expected cycles (d/V)")
+        .y_desc("fraction of runs stable")
+        .x_label_formatter(&tick_label)
+        .y_label_formatter(&linear_tick_label(0.0, 1.0))
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(e)?;
+    let mut region_key = Vec::new();
     for region in Region::OUTCOMES.iter().chain(std::iter::once(&Region::Undetermined)) {
         let of: Vec<&RunSummary> = runs.iter().filter(|x| x.region == *region).collect();
         if of.is_empty() {
@@ -424,12 +462,21 @@ fn plot(runs: &[RunSummary], path: &std::path::Path) -> anyhow::Result<()> {
         let n = of.len() as f64;
         let pts: Vec<(f64, f64)> = c.iter().enumerate().flat_map(|(k, &x)| [(x.max(0.1), k as f64 / n), (x.max(0.1), (k + 1) as f64 / n)]).collect();
         let col = crate::plot::colour(*region);
-        cdf.draw_series(LineSeries::new(pts, col.stroke_width(2)))
-            .map_err(e)?
-            .label(format!("{} ({} runs)", region.name(), of.len()))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+        cdf.draw_series(LineSeries::new(pts, col.stroke_width(2))).map_err(e)?;
+        region_key.push((format!("final label {} ({} runs)", region.name(), of.len()), Mark::Line(col, 2)));
     }
-    cdf.configure_series_labels().border_style(BLACK).label_font(("sans-serif", 12)).position(SeriesLabelPosition::LowerRight).draw().map_err(e)?;
+    let grey = RGBColor(120, 120, 120);
+    let bars = [
+        ("bar: streaming label, colour of its region (key at the right)".to_string(), Mark::Line(grey, 8)),
+        ("pale bar: that label's confidence below 0.8".to_string(), Mark::Line(RGBColor(215, 215, 215), 8)),
+        ("dot: the long run's final label (the reference)".to_string(), Mark::Dot(grey)),
+    ];
+    draw_legend(&left_key, &bars, 20)?;
+    // Six regions at most: two columns of three rows.
+    let (k1, k2) = right_key.split_horizontally(300);
+    let half = region_key.len().div_ceil(2);
+    draw_legend(&k1, &region_key[..half], 20)?;
+    draw_legend(&k2, &region_key[half..], 20)?;
     root.present().map_err(e)?;
     Ok(())
 }

@@ -274,9 +274,9 @@ fn a_rerun_removes_the_previous_runs_products_and_records_its_provenance() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.join("snapshot.png").exists() && out.join("frames.xyz").exists());
     let frames = std::fs::read_to_string(out.join("frames.xyz")).unwrap();
-    assert!(frames.lines().nth(1).unwrap().contains(":force:R:3:torque:R:1:contacts:I:1"), "{frames:.300}");
-    // Every row has the 14 columns the header names (species, 3 pos, 3 velo, radius, omega, 3 force, torque, contacts).
-    assert!(frames.lines().skip(2).take(20).all(|l| l.split(' ').count() == 14), "{frames:.600}");
+    assert!(frames.lines().nth(1).unwrap().contains(":force:R:3:torque:R:1:contacts:I:1:id:I:1"), "{frames:.300}");
+    // Every row has the 15 columns the header names (species, 3 pos, 3 velo, radius, omega, 3 force, torque, contacts, id).
+    assert!(frames.lines().skip(2).take(20).all(|l| l.split(' ').count() == 15), "{frames:.600}");
     let o = slipmap(&["run", "--scene", s, "--out", o_str, "--steps", "0"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("removed the previous run's") && stderr(&o).contains("snapshot.png"), "{}", stderr(&o));
@@ -404,4 +404,100 @@ fn accuracy_replots_from_its_json_without_running() {
     let o = slipmap(&["accuracy", "--replot", "--out", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("accuracy.json: `points`"), "{}", stderr(&o));
+}
+
+/// frames.xyz, as (step, rows of numbers after the species, species).
+fn xyz_frames(text: &str) -> Vec<(u64, Vec<(String, Vec<f64>)>)> {
+    let mut lines = text.lines();
+    let mut out = Vec::new();
+    while let Some(n) = lines.next() {
+        let n: usize = n.parse().unwrap();
+        let head = lines.next().unwrap();
+        let step = head.split("Step=").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+        let rows = (0..n)
+            .map(|_| {
+                let mut f = lines.next().unwrap().split(' ');
+                (f.next().unwrap().to_string(), f.map(|v| v.parse().unwrap()).collect())
+            })
+            .collect();
+        out.push((step, rows));
+    }
+    out
+}
+
+/// contacts.dump (LAMMPS dump local), as (step, header of the entries, rows).
+fn dump_local_frames(text: &str) -> Vec<(u64, String, Vec<Vec<f64>>)> {
+    let mut lines = text.lines();
+    let mut out = Vec::new();
+    while let Some(item) = lines.next() {
+        assert_eq!(item, "ITEM: TIMESTEP");
+        let step = lines.next().unwrap().parse().unwrap();
+        assert_eq!(lines.next().unwrap(), "ITEM: NUMBER OF ENTRIES");
+        let n: usize = lines.next().unwrap().parse().unwrap();
+        assert_eq!(lines.next().unwrap(), "ITEM: BOX BOUNDS pp ff pp");
+        for _ in 0..3 {
+            assert_eq!(lines.next().unwrap().split(' ').filter_map(|v| v.parse::<f64>().ok()).count(), 2);
+        }
+        let head = lines.next().unwrap().to_string();
+        let rows = (0..n).map(|_| lines.next().unwrap().split(' ').map(|v| v.parse().unwrap()).collect()).collect();
+        out.push((step, head, rows));
+    }
+    out
+}
+
+#[test]
+fn the_contact_dump_has_a_frame_per_xyz_frame_whose_pairs_sum_to_each_disks_force() {
+    let dir = tmp("contacts");
+    let scene = small_scene(&dir);
+    let (s, out) = (scene.to_str().unwrap(), dir.join("out"));
+    let o = slipmap(&["run", "--scene", s, "--out", out.to_str().unwrap(), "--quiet", "--dump-every", "500", "--dump-contacts"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let frames = xyz_frames(&std::fs::read_to_string(out.join("frames.xyz")).unwrap());
+    let dumps = dump_local_frames(&std::fs::read_to_string(out.join("contacts.dump")).unwrap());
+    assert!(frames.len() >= 3 && frames.len() == dumps.len(), "{} frames, {} dump frames", frames.len(), dumps.len());
+    let mut worst: f64 = 0.0;
+    for ((step, disks), (dstep, head, pairs)) in frames.iter().zip(&dumps).skip(1) {
+        assert_eq!(step, dstep);
+        assert_eq!(head, "ITEM: ENTRIES id1 id2 touching f_normal f_tangential fx fy bx by");
+        assert!(pairs.len() > 20, "step {step}: {} pairs", pairs.len());
+        // Per disk from the dump: Σ ±(fx, fy), torque −r f_t. Columns of a frames.xyz row after
+        // the species: 0-2 pos, 3-5 velo, 6 radius, 7 omega, 8-10 force, 11 torque, 12 contacts, 13 id.
+        let n = disks.len();
+        let (mut fx, mut fy, mut tq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut scale: f64 = 0.0;
+        for p in pairs {
+            let (i, j) = (p[0] as usize - 1, p[1] as usize - 1);
+            assert!(i < j && j < n && (p[2] == 0.0 || p[2] == 1.0), "{p:?}");
+            // The branch vector is the pair's minimum-image separation in frames.xyz.
+            let len = 10.0 * 0.02; // small_scene: L = 10 d, d = 0.02 cm
+            let wrap = |d: f64| d - len * (d / len).round();
+            let (xi, xj) = (&disks[i].1, &disks[j].1);
+            assert!((wrap(xi[0] - xj[0]) - p[7]).abs() < 1e-12 && (xi[1] - xj[1] - p[8]).abs() < 1e-12, "{p:?}");
+            fx[i] += p[5];
+            fy[i] += p[6];
+            fx[j] -= p[5];
+            fy[j] -= p[6];
+            tq[i] -= xi[6] * p[4];
+            tq[j] -= xj[6] * p[4];
+            scale = scale.max(p[5].abs() + p[6].abs());
+        }
+        for (k, (species, row)) in disks.iter().enumerate() {
+            assert_eq!(row[13] as usize, k + 1);
+            // frames.xyz's force is the last step's (dashpots at the half-step velocity); the
+            // dump's is at the frame's instant, so they differ by half a step's change of the
+            // damping force (measured 5.0e-3 of the largest pair force here). A wrong sign, id or
+            // column would be O(1). The exact per-disk check is the engine's (tests/contact_dump.rs).
+            // Gravity is in a mobile disk's y force, so y is compared on frozen and cover disks.
+            worst = worst.max((fx[k] - row[8]).abs() / scale).max((tq[k] - row[11]).abs() / (scale * row[6]));
+            if species != "M" {
+                worst = worst.max((fy[k] - row[9]).abs() / scale);
+            }
+        }
+    }
+    assert!(worst < 0.05, "dump sums differ from frames.xyz forces by {worst} of the largest pair force");
+    eprintln!("largest difference, dump sums vs frames.xyz forces: {worst:.2e} of the largest pair force");
+
+    let o = slipmap(&["run", "--scene", s, "--out", out.to_str().unwrap(), "--quiet", "--dump-contacts"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--dump-contacts: the contacts are dumped with the frames; add --dump-every N"), "{}", stderr(&o));
 }
