@@ -349,8 +349,12 @@ pub struct PairForce {
     /// spring, dashpot and bond together (eqs. 1, 6).
     pub f_normal: f64,
     /// Tangential component along t = (−n_y, n_x) (dyn): the Cundall–Strack spring and its
-    /// dashpot after the Coulomb cap (eqs. 3–4). Disk i's torque from it is −r_i · f_t, j's −r_j · f_t.
+    /// dashpot after the Coulomb cap (eqs. 3–4), |f_t| ≤ μ |f_normal + 2 f_cohesion| (the contact's
+    /// force plus the bond's pull, PHYSICS.md §2.5). Disk i's
+    /// torque from it is −r_i · f_t, j's −r_j · f_t.
     pub f_tangential: f64,
+    /// The cohesion bond's pull (dyn, ≥ 0; 0 without a bond), included in `f_normal` (PHYSICS.md §2.5).
+    pub f_cohesion: f64,
 }
 
 /// Every interacting pair's force (touching, or held by a cohesion bond) at `w`'s positions and
@@ -396,6 +400,7 @@ where
                 fy,
                 f_normal: fx * nx + fy * ny,
                 f_tangential: b.tor[l],
+                f_cohesion: if C::ON { b.bond[l] * m.cohesion.force(r, rsum, b.range[l]) } else { 0.0 },
             });
         }
         k0 += n;

@@ -91,10 +91,13 @@ fn reported_pair_forces_sum_per_disk_to_the_applied_contact_forces() {
         let size = p.fx.abs() + p.fy.abs();
         assert!((fx - p.fx).abs() + (fy - p.fy).abs() <= 1e-12 * size.max(1e-300), "{p:?}: components do not rebuild f");
         if p.touching {
-            assert!(p.f_tangential.abs() <= MU * p.f_normal.abs() * (1.0 + 1e-12), "{p:?}: above the Coulomb cap");
-            sliding += (p.f_tangential.abs() > MU * p.f_normal.abs() * (1.0 - 1e-9)) as usize;
+            // The cap is μ|contact force + bond pull| (PHYSICS.md §2.5, LAMMPS DMT), and
+            // f_normal = contact force − bond pull.
+            let pressing = (p.f_normal + 2.0 * p.f_cohesion).abs();
+            assert!(p.f_tangential.abs() <= MU * pressing * (1.0 + 1e-12), "{p:?}: above the Coulomb cap");
+            sliding += (p.f_tangential.abs() > MU * pressing * (1.0 - 1e-9)) as usize;
         } else {
-            assert!(p.f_normal < 0.0 && p.f_tangential == 0.0, "{p:?}: a stretched bond only pulls");
+            assert!(p.f_normal < 0.0 && p.f_tangential == 0.0 && (p.f_cohesion + p.f_normal).abs() <= 1e-12 * p.f_cohesion, "{p:?}: a stretched bond only pulls");
             stretched += 1;
         }
     }

@@ -49,14 +49,15 @@ pub fn write_xyz_frame<W: Write>(out: &mut W, e: &Engine) -> std::io::Result<()>
 }
 
 /// Columns of a contacts.dump frame, after `ITEM: ENTRIES`.
-pub const CONTACT_COLUMNS: &str = "id1 id2 touching f_normal f_tangential fx fy bx by";
+pub const CONTACT_COLUMNS: &str = "id1 id2 touching f_normal f_tangential f_cohesion fx fy bx by";
 
 /// Append one frame of the contact dump in the LAMMPS "dump local" text format (OVITO's Load
 /// trajectory modifier reads it as bonds with properties; a script splits on spaces): the frame's
 /// step, the number of pairs, the box (periodic in x), then one line per interacting pair from the
 /// engine ([`slipmap_engine::Engine::contact_forces`]): ids (index + 1, as frames.xyz's `id`),
 /// touching (1, or 0 for a cohesion bond stretched past contact), normal force (dyn, repulsive > 0),
-/// tangential force along t = (−n_y, n_x) (dyn), the force on id1 by id2 (dyn; id2 feels its
+/// tangential force along t = (−n_y, n_x) (dyn), the cohesion bond's pull (dyn, in f_normal), the
+/// force on id1 by id2 (dyn; id2 feels its
 /// opposite) and the branch vector from id2's centre to id1's (cm, the minimum image).
 pub fn write_contact_frame<W: Write>(out: &mut W, e: &Engine, pairs: &[slipmap_engine::PairForce]) -> std::io::Result<()> {
     let w = &e.world;
@@ -67,12 +68,13 @@ pub fn write_contact_frame<W: Write>(out: &mut W, e: &Engine, pairs: &[slipmap_e
     for p in pairs {
         writeln!(
             out,
-            "{} {} {} {} {} {} {} {} {}",
+            "{} {} {} {} {} {} {} {} {} {}",
             p.i + 1,
             p.j + 1,
             p.touching as u8,
             p.f_normal,
             p.f_tangential,
+            p.f_cohesion,
             p.fx,
             p.fy,
             p.dx,

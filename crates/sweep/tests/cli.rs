@@ -458,7 +458,7 @@ fn the_contact_dump_has_a_frame_per_xyz_frame_whose_pairs_sum_to_each_disks_forc
     let mut worst: f64 = 0.0;
     for ((step, disks), (dstep, head, pairs)) in frames.iter().zip(&dumps).skip(1) {
         assert_eq!(step, dstep);
-        assert_eq!(head, "ITEM: ENTRIES id1 id2 touching f_normal f_tangential fx fy bx by");
+        assert_eq!(head, "ITEM: ENTRIES id1 id2 touching f_normal f_tangential f_cohesion fx fy bx by");
         assert!(pairs.len() > 20, "step {step}: {} pairs", pairs.len());
         // Per disk from the dump: Σ ±(fx, fy), torque −r f_t. Columns of a frames.xyz row after
         // the species: 0-2 pos, 3-5 velo, 6 radius, 7 omega, 8-10 force, 11 torque, 12 contacts, 13 id.
@@ -472,14 +472,14 @@ fn the_contact_dump_has_a_frame_per_xyz_frame_whose_pairs_sum_to_each_disks_forc
             let len = 10.0 * 0.02; // small_scene: L = 10 d, d = 0.02 cm
             let wrap = |d: f64| d - len * (d / len).round();
             let (xi, xj) = (&disks[i].1, &disks[j].1);
-            assert!((wrap(xi[0] - xj[0]) - p[7]).abs() < 1e-12 && (xi[1] - xj[1] - p[8]).abs() < 1e-12, "{p:?}");
-            fx[i] += p[5];
-            fy[i] += p[6];
-            fx[j] -= p[5];
-            fy[j] -= p[6];
+            assert!((wrap(xi[0] - xj[0]) - p[8]).abs() < 1e-12 && (xi[1] - xj[1] - p[9]).abs() < 1e-12, "{p:?}");
+            fx[i] += p[6];
+            fy[i] += p[7];
+            fx[j] -= p[6];
+            fy[j] -= p[7];
             tq[i] -= xi[6] * p[4];
             tq[j] -= xj[6] * p[4];
-            scale = scale.max(p[5].abs() + p[6].abs());
+            scale = scale.max(p[6].abs() + p[7].abs());
         }
         for (k, (species, row)) in disks.iter().enumerate() {
             assert_eq!(row[13] as usize, k + 1);
