@@ -12,7 +12,8 @@ use crate::{input_error, Failure};
 // preset or a scene file, that one's values apply (`slipmap preset NAME` prints them).
 #[derive(Args, Debug, Clone)]
 pub struct SceneArgs {
-    /// Built-in preset: paper, paper-literal, anchor [default: paper].
+    /// Built-in preset: paper, paper-literal, anchor, paper-bond (`slipmap preset NAME` prints one)
+    /// [default: paper].
     #[arg(long, conflicts_with = "scene")]
     pub preset: Option<String>,
     /// Scene file (TOML); may start with `preset = "NAME"` and override any key.

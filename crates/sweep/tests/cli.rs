@@ -246,6 +246,11 @@ fn help_shows_defaults_an_example_and_the_exit_codes() {
     for default in ["paper: 10]", "paper: 2]", "paper: 20]", "paper: 12345]", "paper: dense]", "[default: paper]"] {
         assert!(h.contains(default), "run --help lacks {default:?}: {h}");
     }
+    // Every built-in preset is named where the flag is described.
+    let preset_help = h.split("--preset").nth(1).unwrap_or("").split("--scene").next().unwrap_or("");
+    for name in slipmap_engine::scene::preset_names() {
+        assert!(preset_help.contains(name), "run --help's --preset lacks {name:?}: {preset_help}");
+    }
     let h = String::from_utf8_lossy(&slipmap(&["figures", "--help"]).stdout).into_owned();
     assert!(h.contains("Cells run in parallel (threads), >= 1") && h.contains("No progress bars and no summary line"), "{h}");
     let h = String::from_utf8_lossy(&slipmap(&["stopping", "--help"]).stdout).into_owned();
