@@ -6,7 +6,7 @@
 #
 # Seeds: fuzz/seeds/{scene,signal}; the growing corpus goes to fuzz/corpus (not committed). A
 # crash leaves fuzz/artifacts/TARGET/crash-* and this script exits non-zero: turn the input into
-# a regression test (crates/classify/tests/input.rs or crates/sweep/tests/cli.rs).
+# a regression test (crates/classify/tests/input.rs or crates/cli/tests/cli.rs).
 set -euo pipefail
 top=$(cd "$(dirname "$0")/.." && pwd)
 secs=${1:-60}

@@ -86,7 +86,7 @@ def zoom_period(column, cycle, rate):
 
 
 def run_length(kc, rate, ramped):
-    """The sweeps' rule (crates/sweep/src/plan.rs run_length), with the gallery's cycle counts.
+    """The sweeps' rule (crates/sweep/src/sweep_plan.rs run_length), with the gallery's cycle counts.
 
     Expected cycle: the washboard 2d/V at K_c = inf; max(dF/(K_c V), 2 pi sqrt(M_c/K_c)) on a spring.
     The drive ramps over min(T_spring, 10 s) (min(2d/V, 2 s) at inf) where the preset ramps (paper;

@@ -310,7 +310,7 @@ fn list_misclassified_calibration_signals() {
 #[ignore = "writes crates/classify/docs/reliability.png; run with --ignored"]
 fn draw_reliability_plot() {
     use plotters::prelude::*;
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../../sweep/assets/DejaVuSans.ttf"));
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../../plot/assets/DejaVuSans.ttf"));
     let o = outcomes(EVALUATION, &Thresholds::default());
     let bins = reliability(&o);
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs");

@@ -5,33 +5,54 @@
 //! The lock is an OS file lock (`flock`, through fs2) on `DIR/.slipmap.lock`, which holds the
 //! holder's pid and command line. The OS releases the lock when its process dies, however it
 //! dies; a lock file that still names a pid but is not locked was left by a process that is gone,
-//! and is taken over, with a message. The file is kept (emptied) on release: deleting it would let
-//! a third process lock a new file while a second still waits on the old one.
+//! and is taken over ([`FolderLock::stale`] says by whom, for the caller to tell). The file is
+//! kept (emptied) on release: deleting it would let a third process lock a new file while a second
+//! still waits on the old one.
 
 use std::fs::{self, File, OpenOptions};
 use std::io::{Read, Seek, SeekFrom, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::anyhow;
 use fs2::FileExt;
-
-use crate::{input_error, Failure};
 
 /// Name of the lock file inside a locked folder.
 pub const LOCK_FILE: &str = ".slipmap.lock";
+
+/// Why a folder could not be locked (all are bad input: another `--out` is the fix).
+#[derive(Debug, thiserror::Error)]
+pub enum LockError {
+    #[error("--out {}: is a file; expected a folder (it is created if missing)", dir.display())]
+    NotAFolder { dir: PathBuf },
+    #[error("--out {}: cannot use this folder: {}: {source}", dir.display(), what.display())]
+    Unusable { dir: PathBuf, what: PathBuf, source: std::io::Error },
+    #[error(
+        "--out {} is in use by another slipmap process ({}; lock {}): wait for it to finish, or choose another --out",
+        dir.display(),
+        holder.as_ref().map_or_else(|| "its pid not yet written".to_string(), |(pid, cmd)| format!("pid {pid}: {cmd}")),
+        lock.display()
+    )]
+    InUse { dir: PathBuf, holder: Option<(u32, String)>, lock: PathBuf },
+}
 
 /// Held while the folder is in use; released (and emptied) when dropped.
 #[derive(Debug)]
 pub struct FolderLock {
     file: File,
+    stale: Option<(u32, String)>,
 }
 
-/// Create `dir` if needed and lock it for this process, or refuse (exit code 2) naming the pid
-/// that holds it.
-pub fn lock_folder(dir: &Path) -> Result<FolderLock, Failure> {
-    let bad = |e: std::io::Error, what: &Path| input_error(anyhow!("--out {}: cannot use this folder: {}: {e}", dir.display(), what.display()));
+impl FolderLock {
+    /// The (pid, command line) of a process that ended without releasing the lock taken over.
+    pub fn stale(&self) -> Option<&(u32, String)> {
+        self.stale.as_ref()
+    }
+}
+
+/// Create `dir` if needed and lock it for this process, or refuse naming the pid that holds it.
+pub fn lock_folder(dir: &Path) -> Result<FolderLock, LockError> {
+    let bad = |source: std::io::Error, what: &Path| LockError::Unusable { dir: dir.into(), what: what.into(), source };
     if dir.exists() && !dir.is_dir() {
-        return Err(input_error(anyhow!("--out {}: is a file; expected a folder (it is created if missing)", dir.display())));
+        return Err(LockError::NotAFolder { dir: dir.into() });
     }
     fs::create_dir_all(dir).map_err(|e| bad(e, dir))?;
     let path = dir.join(LOCK_FILE);
@@ -39,20 +60,9 @@ pub fn lock_folder(dir: &Path) -> Result<FolderLock, Failure> {
     if file.try_lock_exclusive().is_err() {
         // Held: say by whom (the holder writes its pid right after locking; an empty file means it
         // is between the two).
-        let holder = holder(&mut file);
-        return Err(input_error(anyhow!(
-            "--out {} is in use by another slipmap process ({}; lock {}): wait for it to finish, or choose another --out",
-            dir.display(),
-            holder.map_or_else(|| "its pid not yet written".to_string(), |(pid, cmd)| format!("pid {pid}: {cmd}")),
-            path.display()
-        )));
+        return Err(LockError::InUse { dir: dir.into(), holder: holder(&mut file), lock: path });
     }
-    if let Some((pid, cmd)) = holder(&mut file) {
-        eprintln!(
-            "note: {}: taking over a stale lock left by process {pid} ({cmd}), which ended without releasing it",
-            dir.display()
-        );
-    }
+    let stale = holder(&mut file);
     let me = format!("{}\n{}\n", std::process::id(), std::env::args().collect::<Vec<_>>().join(" "));
     let write = |f: &mut File| -> std::io::Result<()> {
         f.set_len(0)?;
@@ -61,7 +71,7 @@ pub fn lock_folder(dir: &Path) -> Result<FolderLock, Failure> {
         f.sync_data()
     };
     write(&mut file).map_err(|e| bad(e, &path))?;
-    Ok(FolderLock { file })
+    Ok(FolderLock { file, stale })
 }
 
 /// The (pid, command line) a lock file names, if any.

@@ -4,7 +4,7 @@
 use slipmap_classify::Region;
 use slipmap_engine::Stiffness;
 
-use crate::runner::{Diagram, DiagramCell};
+use slipmap_sweep::{Diagram, DiagramCell};
 
 fn fig<'a>(ds: &'a [Diagram], name: &str) -> Option<&'a Diagram> {
     ds.iter().find(|d| d.sweep == name)

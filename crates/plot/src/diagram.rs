@@ -9,16 +9,13 @@ use slipmap_classify::Region;
 use slipmap_engine::Stiffness;
 
 use crate::axes::{linear_tick_label, log_ticks, tick_label};
-use crate::runner::Diagram;
+use slipmap_sweep::{Diagram, DiagramCell, SignalChoice};
+
+use crate::PlotError;
 use plotters::coord::combinators::BindKeyPoints;
 
 /// Where ∞ is drawn on the K_c axis.
 pub const INF_AT: f64 = 100.0;
-
-/// A plotters error as an anyhow error (`.map_err(drawing_error)`).
-pub fn drawing_error<E: std::fmt::Debug>(x: E) -> anyhow::Error {
-    anyhow::anyhow!("drawing: {x:?}")
-}
 
 pub fn colour(r: Region) -> RGBColor {
     match r {
@@ -70,20 +67,20 @@ fn marker<DB: DrawingBackend>(region: Region, failed: bool, p: (i32, i32)) -> Dy
     }
 }
 
-fn draw_diagram<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, d: &Diagram, overlay: Option<f64>) -> anyhow::Result<()>
+fn draw_diagram<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, d: &Diagram, overlay: Option<f64>) -> Result<(), PlotError>
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{x:?}");
-    crate::cli_classify::font();
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| PlotError::Draw(format!("{x:?}"));
+    crate::font();
     area.fill(&WHITE).map_err(e)?;
     let (w, _) = area.dim_in_pixel();
     let (left, right) = area.split_horizontally(w.saturating_sub(260));
     let (rmin, rmax) = d.cells.iter().fold((f64::INFINITY, 0.0f64), |(a, b), c| (a.min(c.rate), b.max(c.rate)));
     let (rmin, rmax) = if rmin.is_finite() { (rmin / 2.0, rmax * 2.0) } else { (0.1, 1000.0) };
     let signal = match d.signal {
-        crate::plan::SignalChoice::Grains => "grains' force",
-        crate::plan::SignalChoice::Spring => "spring force",
+        SignalChoice::Grains => "grains' force",
+        SignalChoice::Spring => "spring force",
     };
     let mut chart = ChartBuilder::on(&left)
         .caption(format!("{} ({} fidelity, {signal})", d.title, d.fidelity), ("sans-serif", 20))
@@ -146,7 +143,7 @@ where
         right.draw(&Text::new("V/d = √(K_e/M)/2π, where in range".to_string(), (40, y + 16), ("sans-serif", 13))).map_err(e)?;
         rows.push((Region::Undetermined, false, String::new()));
     }
-    let n = |f: &dyn Fn(&crate::runner::DiagramCell) -> bool| d.cells.iter().filter(|c| f(c)).count();
+    let n = |f: &dyn Fn(&DiagramCell) -> bool| d.cells.iter().filter(|c| f(c)).count();
     let notes = [
         format!("{} cells", d.cells.len()),
         format!("{} stopped early (label held)", n(&|c| c.stopped_early)),
@@ -161,7 +158,7 @@ where
 
 /// Draw `DIR/<stem>.png` and `.svg`. With several seeds a cell shows the first seed's region
 /// (all seeds are in diagram.json).
-pub fn plot_diagram(d: &Diagram, out_stem: &Path, overlay: Option<f64>) -> anyhow::Result<()> {
+pub fn plot_diagram(d: &Diagram, out_stem: &Path, overlay: Option<f64>) -> Result<(), PlotError> {
     let mut first = d.clone();
     first.cells.retain(|c| c.seed == d.cells.iter().map(|c| c.seed).min().unwrap_or(1));
     let png = out_stem.with_extension("png");
@@ -169,12 +166,12 @@ pub fn plot_diagram(d: &Diagram, out_stem: &Path, overlay: Option<f64>) -> anyho
     {
         let root = BitMapBackend::new(&png, (1200, 700)).into_drawing_area();
         draw_diagram(&root, &first, overlay)?;
-        root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        root.present().map_err(crate::drawing_error)?;
     }
     {
         let root = SVGBackend::new(&svg, (1200, 700)).into_drawing_area();
         draw_diagram(&root, &first, overlay)?;
-        root.present().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        root.present().map_err(crate::drawing_error)?;
     }
     Ok(())
 }
@@ -189,8 +186,8 @@ pub struct Example {
 
 /// Figure 5: example signals of regions II, IV and III stacked, each on its own force range
 /// (padded so no stroke is clipped), each with its key beside the chart.
-pub fn plot_examples(examples: &[Example], missing: &[Region], out_stem: &Path) -> anyhow::Result<()> {
-    crate::cli_classify::font();
+pub fn plot_examples(examples: &[Example], missing: &[Region], out_stem: &Path) -> Result<(), PlotError> {
+    crate::font();
     let png = out_stem.with_extension("png");
     let svg = out_stem.with_extension("svg");
     draw_examples(BitMapBackend::new(&png, (1000, 800)).into_drawing_area(), examples, missing)?;
@@ -198,11 +195,11 @@ pub fn plot_examples(examples: &[Example], missing: &[Region], out_stem: &Path) 
     Ok(())
 }
 
-fn draw_examples<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, examples: &[Example], missing: &[Region]) -> anyhow::Result<()>
+fn draw_examples<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, examples: &[Example], missing: &[Region]) -> Result<(), PlotError>
 where
     DB::ErrorType: 'static,
 {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{x:?}");
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| PlotError::Draw(format!("{x:?}"));
     root.fill(&WHITE).map_err(e)?;
     let title = if missing.is_empty() {
         "Fig. 5: example signals of regions II, IV and III from the sweeps".to_string()

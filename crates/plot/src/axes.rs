@@ -134,12 +134,12 @@ pub fn draw_legend<DB: plotters::prelude::DrawingBackend>(
     area: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
     entries: &[(String, Mark)],
     top: i32,
-) -> anyhow::Result<()>
+) -> Result<(), crate::PlotError>
 where
     DB::ErrorType: 'static,
 {
     use plotters::prelude::*;
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{x:?}");
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| crate::PlotError::Draw(format!("{x:?}"));
     for (k, (label, mark)) in entries.iter().enumerate() {
         let y = top + 24 * k as i32;
         match *mark {

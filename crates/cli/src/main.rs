@@ -24,22 +24,13 @@ macro_rules! example {
     };
 }
 
-mod accuracy;
-mod atomic;
-mod axes;
-mod claims;
-mod cli_classify;
-mod cli_run;
-mod cli_sweep;
+mod cmd;
 mod frames;
-mod lock;
-mod plan;
-mod plot;
+mod progress;
 mod provenance;
-mod runner;
 mod scene_args;
-mod stats;
-mod stopping;
+
+use cmd::*;
 
 #[derive(Parser)]
 #[command(name = "slipmap", version, about = "Stick-slip phase diagrams of a sheared 2D disk cell (Pozo & Olivi-Tran)", after_help = exit_codes!())]
@@ -52,37 +43,37 @@ struct Cli {
 enum Command {
     /// Prepare a packing and shear it; writes DIR/signal.csv and DIR/run.json.
     #[command(after_help = example!("slipmap run --kc 10 --rate 2 --duration 5 --out runs/k10"))]
-    Run(cli_run::RunArgs),
+    Run(run::RunArgs),
     /// Classify saved signals into the paper's regions I-V (or undetermined), with the reasons.
     #[command(after_help = example!("slipmap classify runs/k10/signal.csv --plot runs/k10/why.png"))]
-    Classify(cli_classify::ClassifyArgs),
+    Classify(classify::ClassifyArgs),
     /// Run a sweep (K_c × rate × seed cells) in parallel, resumably: DIR/cells/, DIR/diagram.json.
     #[command(after_help = example!("slipmap sweep fig1 --out results/fig1 --jobs 2 --plot"))]
-    Sweep(cli_sweep::SweepArgs),
+    Sweep(sweep::SweepArgs),
     /// Join shard outputs into one diagram.json, identical to an unsharded run.
     #[command(after_help = example!("slipmap merge --out big big/shards/0 big/shards/1 --plot"))]
-    Merge(cli_sweep::MergeArgs),
+    Merge(merge::MergeArgs),
     /// Draw a sweep's diagram as PNG and SVG.
     #[command(after_help = example!("slipmap plot results/fig1"))]
-    Plot(cli_sweep::PlotArgs),
+    Plot(plot::PlotArgs),
     /// Run the four built-in sweeps and draw figures 1-5 and the claims table.
     #[command(after_help = example!("slipmap figures --fidelity quick --out results --jobs 2"))]
-    Figures(cli_sweep::FiguresArgs),
+    Figures(figures::FiguresArgs),
     /// Report cells whose region changed between two diagrams (exit code 3 when any did).
     #[command(after_help = example!("slipmap diff results/nightly/2026-01-01 results/nightly/2026-01-02"))]
-    Diff(cli_sweep::DiffArgs),
+    Diff(diff::DiffArgs),
     /// Write (and submit) a Slurm array job for a sweep and a merge job after it.
     #[command(after_help = example!("slipmap slurm nightly --out /scratch/nightly --tasks 8 --cpus 4 --dry-run"))]
-    Slurm(cli_sweep::SlurmArgs),
+    Slurm(slurm::SlurmArgs),
     /// Print the pre-flight of a scene (overlaps, contact time, dt, steps, cost) without running.
     #[command(after_help = example!("slipmap preflight --preset paper --kc 1000 --duration 60"))]
-    Preflight(cli_run::PreflightArgs),
+    Preflight(preflight::PreflightArgs),
     /// Print a built-in preset as a complete scene file, every key with its unit and meaning.
     #[command(after_help = example!("slipmap preset anchor > my-scene.toml"))]
-    Preset(cli_run::PresetArgs),
+    Preset(preset::PresetArgs),
     /// Write a LAMMPS input for a scene (no blades, no cohesion) to run the same cell there.
     #[command(after_help = example!("slipmap export-lammps --preset anchor --kc 10 --rate 2 --out cell.in"))]
-    ExportLammps(cli_run::ExportArgs),
+    ExportLammps(export_lammps::ExportArgs),
     /// Statistics of a signal (slipmap signal.csv or the LAMMPS twin's force file), for comparisons.
     #[command(after_help = example!("slipmap stats runs/k10/signal.csv --json"))]
     Stats(stats::StatsArgs),
@@ -121,6 +112,16 @@ pub fn input_error(e: impl Into<anyhow::Error>) -> Failure {
     Failure { code: 2, error: e.into() }
 }
 
+/// Lock an output folder (`slipmap_sweep::lock`); a folder in use or unusable is bad input, and a
+/// stale lock taken over is told.
+pub fn lock_folder(dir: &std::path::Path) -> Result<slipmap_sweep::lock::FolderLock, Failure> {
+    let lock = slipmap_sweep::lock::lock_folder(dir).map_err(input_error)?;
+    if let Some((pid, cmd)) = lock.stale() {
+        eprintln!("note: {}: taking over a stale lock left by process {pid} ({cmd}), which ended without releasing it", dir.display());
+    }
+    Ok(lock)
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -131,17 +132,17 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Run(a) => cli_run::run(a),
-        Command::Classify(a) => cli_classify::run(a),
-        Command::Sweep(a) => cli_sweep::sweep(a),
-        Command::Merge(a) => cli_sweep::merge(a),
-        Command::Plot(a) => cli_sweep::plot(a),
-        Command::Figures(a) => cli_sweep::figures(a),
-        Command::Diff(a) => cli_sweep::diff(a),
-        Command::Slurm(a) => cli_sweep::slurm(a),
-        Command::Preflight(a) => cli_run::preflight(a),
-        Command::Preset(a) => cli_run::preset(a),
-        Command::ExportLammps(a) => cli_run::export_lammps(a),
+        Command::Run(a) => run::run(a),
+        Command::Classify(a) => classify::run(a),
+        Command::Sweep(a) => sweep::sweep(a),
+        Command::Merge(a) => merge::merge(a),
+        Command::Plot(a) => plot::plot(a),
+        Command::Figures(a) => figures::figures(a),
+        Command::Diff(a) => diff::diff(a),
+        Command::Slurm(a) => slurm::slurm(a),
+        Command::Preflight(a) => preflight::preflight(a),
+        Command::Preset(a) => preset::preset(a),
+        Command::ExportLammps(a) => export_lammps::export_lammps(a),
         Command::Stats(a) => stats::stats(a),
         Command::Accuracy(a) => accuracy::run(a),
         Command::Stopping(a) => stopping::run(a),

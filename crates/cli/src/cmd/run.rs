@@ -1,18 +1,16 @@
-//! `slipmap run`, `preflight`, `preset`, `export-lammps`.
+//! `slipmap run`: prepare a packing and shear it; DIR/signal.csv and DIR/run.json.
 
 use std::fs;
 use std::io::{BufWriter, IsTerminal};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{anyhow, Context};
+use anyhow::anyhow;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressState, ProgressStyle};
 use serde::Serialize;
-use slipmap_engine::scene::{LawKind, Protocol, PRESETS};
 use slipmap_engine::{
-    engine_from_packing, packing_key, prepare, shear_observed, CsvSink, Flow, Packing, Plan, Sample, Scene, Sink,
-    Stiffness, Tee, ENGINE_VERSION,
+    engine_from_packing, packing_key, prepare, shear_observed, CsvSink, Flow, Packing, Plan, Sample, Scene, Sink, Tee, ENGINE_VERSION,
 };
 
 use crate::scene_args::SceneArgs;
@@ -48,21 +46,6 @@ pub struct RunArgs {
     pub snapshot: bool,
 }
 
-#[derive(Args, Debug)]
-pub struct PreflightArgs {
-    #[command(flatten)]
-    pub scene: SceneArgs,
-    /// Print JSON instead of text.
-    #[arg(long)]
-    pub json: bool,
-}
-
-#[derive(Args, Debug)]
-pub struct PresetArgs {
-    /// paper, paper-literal or anchor.
-    pub name: String,
-}
-
 /// A plan estimated above this (s on one core) is run, but with a warning naming its cost.
 pub const COST_WARNING_S: f64 = 86400.0;
 
@@ -79,15 +62,6 @@ pub fn warn_cost(what: &str, estimated_wall_s: f64) {
 
 /// What `run` writes into its folder; a rerun removes them all first.
 const RUN_PRODUCTS: [&str; 6] = ["signal.csv", "signal.csv.partial", "run.json", "frames.xyz", "contacts.dump", "snapshot.png"];
-
-#[derive(Args, Debug)]
-pub struct ExportArgs {
-    #[command(flatten)]
-    pub scene: SceneArgs,
-    /// Where to write the LAMMPS input.
-    #[arg(long, value_name = "FILE")]
-    pub out: PathBuf,
-}
 
 /// `run.json`: everything needed to know what made `signal.csv`.
 #[derive(Serialize)]
@@ -125,7 +99,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     }
     // Where the output goes is checked before anything runs: a bad place is bad input (exit 2).
     let place = |e: std::io::Error, what: &Path| input_error(anyhow!("--out {}: cannot write {}: {e}", a.out.display(), what.display()));
-    let _lock = crate::lock::lock_folder(&a.out)?;
+    let _lock = crate::lock_folder(&a.out)?;
     let signal_path = a.out.join("signal.csv");
     let partial = a.out.join("signal.csv.partial");
     let run_json = a.out.join("run.json");
@@ -204,7 +178,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
             scene.drive.kc_g_s2,
             scene.drive.rate_d_s
         );
-        crate::frames::snapshot_png(&a.out.join("snapshot.png"), &engine.world, plan.preflight.kn_g_s2, &title)?;
+        slipmap_plot::snapshot::snapshot_png(&a.out.join("snapshot.png"), &engine.world, plan.preflight.kn_g_s2, &title)?;
     }
     let shear_wall = t1.elapsed().as_secs_f64();
     progress.bar.finish_and_clear();
@@ -237,7 +211,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     match result {
         Ok(_) => {
             fs::rename(&partial, &signal_path)?;
-            crate::atomic::write_atomic(&run_json, &serde_json::to_vec_pretty(&record)?)?;
+            slipmap_sweep::atomic::write_atomic(&run_json, &serde_json::to_vec_pretty(&record)?)?;
             if !a.quiet {
                 eprintln!(
                     "{}: {} steps ({:.3} s simulated) in {:.2} s, {:.3e} particle-steps/s",
@@ -252,7 +226,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
         }
         Err(e) => {
             // The partial signal stays under its .partial name; run.json says the run failed.
-            crate::atomic::write_atomic(&run_json, &serde_json::to_vec_pretty(&record)?)?;
+            slipmap_sweep::atomic::write_atomic(&run_json, &serde_json::to_vec_pretty(&record)?)?;
             Err(anyhow!(e).context(format!("run stopped; partial signal left in {}", partial.display())).into())
         }
     }
@@ -271,7 +245,7 @@ fn packing_for(plan: &Plan, cache: Option<&Path>) -> Result<(Packing, bool), Fai
         }
         let p = prepare(plan)?;
         fs::create_dir_all(dir)?;
-        crate::atomic::write_atomic(&path, &serde_json::to_vec(&p)?)?;
+        slipmap_sweep::atomic::write_atomic(&path, &serde_json::to_vec(&p)?)?;
         return Ok((p, false));
     }
     Ok((prepare(plan)?, false))
@@ -324,175 +298,3 @@ impl Sink for Progress {
     }
 }
 
-pub fn preflight(a: PreflightArgs) -> Result<(), Failure> {
-    let scene = a.scene.scene()?;
-    let pf = slipmap_engine::preflight(&scene, a.scene.steps);
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&pf)?);
-    } else {
-        print!("{}", pf.to_text());
-    }
-    match pf.refusal {
-        Some(r) => Err(input_error(r)),
-        None => {
-            warn_cost("this plan", pf.estimated_wall_s);
-            Ok(())
-        }
-    }
-}
-
-pub fn preset(a: PresetArgs) -> Result<(), Failure> {
-    let scene = Scene::preset(&a.name).map_err(input_error)?;
-    print!("{}", commented_preset(&a.name, &scene));
-    Ok(())
-}
-
-/// The reference scene file (`presets/paper.toml`: every key with its unit and meaning) with the
-/// values of preset `name`; a key where it differs from `paper` says so. Complete: it parses back
-/// to the same scene.
-fn commented_preset(name: &str, scene: &Scene) -> String {
-    let text = |n: &str| PRESETS.iter().find(|(p, _)| *p == n).map(|(_, t)| *t).unwrap_or("");
-    let resolved = toml::Value::try_from(scene).expect("a scene always serialises");
-    let mut out = format!(
-        "# slipmap scene: the `{name}` preset, every key resolved (`slipmap preset {name}`).\n\
-         # Save it, edit it and run it with `slipmap run --scene FILE`.\n"
-    );
-    if name != "paper" {
-        out += "#\n";
-        for line in text(name).lines().take_while(|l| l.starts_with('#')) {
-            out += line;
-            out += "\n";
-        }
-    }
-    out += "#\n";
-    let mut section: Vec<String> = Vec::new();
-    for line in text("paper").lines() {
-        let body = line.split('#').next().unwrap_or("").trim();
-        if let Some(head) = body.strip_prefix('[').and_then(|b| b.strip_suffix(']')) {
-            section = head.split('.').map(String::from).collect();
-        } else if let Some((key, value)) = body.split_once('=') {
-            let key = key.trim();
-            let here = section.iter().chain(std::iter::once(&key.to_string())).try_fold(&resolved, |v, k| v.get(k.as_str()));
-            let reference: Option<toml::Value> =
-                format!("x = {}", value.trim()).parse::<toml::Table>().ok().and_then(|mut t| t.remove("x"));
-            if let (Some(here), Some(reference)) = (here, reference) {
-                let num = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
-                let same = match (num(here), num(&reference)) {
-                    (Some(a), Some(b)) => a == b,
-                    _ => *here == reference,
-                };
-                if !same {
-                    // Keep the comment in its column: pad the new value to the old value's width.
-                    let (before, comment) = line.split_once('#').unwrap_or((line, ""));
-                    let width = before.len().saturating_sub(key.len() + 3);
-                    let v = here.to_string();
-                    out += &format!("{key} = {v:<width$}#{comment} [`{name}`; paper: {}]\n", value.trim());
-                    continue;
-                }
-            }
-        }
-        out += line;
-        out += "\n";
-    }
-    out
-}
-
-/// The LAMMPS twin, kept in the repository; `export-lammps` sets its variables from a scene.
-const SHEARCELL_IN: &str = include_str!("../../../scripts/lammps/shearcell.in");
-
-pub fn export_lammps(a: ExportArgs) -> Result<(), Failure> {
-    let s = a.scene.scene()?;
-    let bad = |what: &str| {
-        input_error(anyhow!(
-            "export-lammps: {what} has no counterpart in the LAMMPS twin; `--preset anchor` is the twin's cell \
-             number for number (hooke law, no blades, no cohesion; add --kc, --rate, --duration)"
-        ))
-    };
-    if s.cover.blades {
-        return Err(bad("cover.blades = true"));
-    }
-    if s.cohesion.enabled {
-        return Err(bad("cohesion.enabled = true"));
-    }
-    if s.contact.law != LawKind::Hooke {
-        return Err(bad("contact.law = \"paper\" (its stiffness varies with distance; use law = \"hooke\")"));
-    }
-    let pf = slipmap_engine::preflight(&s, a.scene.steps);
-    let d = s.cell.diameter_cm;
-    let h = &s.contact.hooke;
-    // The twin derives k_n from Y and gamma_n from a restitution; give it ours exactly.
-    let meff = 0.5 * s.cell.disk_mass_g;
-    let w0 = (h.kn_g_s2 / meff).sqrt();
-    let zeta = h.gamma_n_per_s / (2.0 * w0);
-    let e = (-zeta * std::f64::consts::PI / (1.0 - zeta * zeta).sqrt()).exp();
-    let kc = match s.drive.kc_g_s2 {
-        Stiffness::Infinite => 0.0,
-        Stiffness::Finite(k) => k,
-    };
-    let vars: Vec<(&str, String)> = vec![
-        ("Kc", format!("{kc}")),
-        ("Vd", format!("{}", s.drive.rate_d_s)),
-        ("tshear", format!("{}", s.run.duration_s)),
-        ("dtfrac", format!("{}", s.numerics.dt_fraction)),
-        ("gred", format!("{}", s.cell.gravity_cm_s2)),
-        ("stiff", format!("{}", h.kn_g_s2 / (14640.0 * 2.0 * d))),
-        ("mu", format!("{}", s.contact.friction)),
-        ("muprep", format!("{}", if s.packing.protocol == Protocol::Dense { 0.0 } else { s.contact.friction })),
-        ("e", format!("{e}")),
-        ("skin", format!("{}", s.numerics.skin_d)),
-        ("nave", format!("{}", pf.sample_every)),
-        ("seed", format!("{}", s.packing.seed)),
-        ("tsettle", format!("{}", s.packing.settle_s)),
-        ("tcover", format!("{}", s.packing.cover_settle_s)),
-        ("trelax", format!("{}", s.packing.relax_s)),
-        ("visc", format!("{}", s.packing.viscous_g_s)),
-    ];
-    if s.cell.disks_per_row != 40 || s.cell.mobile_disks != 720 || s.drive.ramp_s > 0.0 {
-        return Err(bad("a cell other than 720 disks in rows of 40, or a ramped start,"));
-    }
-    let mut out = format!(
-        "# Written by `slipmap export-lammps` ({ENGINE_VERSION}) from a slipmap scene.\n\
-         # Run: OMP_NUM_THREADS=1 lmp -in {} -log log.lammps\n\
-         # Note: the LAMMPS twin uses k_t/k_n = 2/7 and gamma_t = gamma_n/2; this scene has k_t = {} g/s^2, gamma_t = {} 1/s.\n",
-        a.out.display(),
-        h.kt_g_s2,
-        h.gamma_t_per_s
-    );
-    for line in SHEARCELL_IN.lines() {
-        let set = vars.iter().find(|(name, _)| {
-            line.strip_prefix("variable ").map(|r| r.split_whitespace().next() == Some(name)).unwrap_or(false)
-                && line.contains(" index ")
-        });
-        match set {
-            Some((name, v)) => out.push_str(&format!("variable {name:<7} index {v}\n")),
-            None => {
-                out.push_str(line);
-                out.push('\n');
-            }
-        }
-    }
-    fs::write(&a.out, out).with_context(|| format!("cannot write {}", a.out.display()))?;
-    eprintln!("wrote {}", a.out.display());
-    Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_preset_prints_as_a_commented_file_that_reads_back_to_itself() {
-        for (name, _) in PRESETS {
-            let scene = Scene::preset(name).unwrap();
-            let text = commented_preset(name, &scene);
-            let back = Scene::from_toml_str(&text, "printed preset").unwrap();
-            assert_eq!(back, scene, "{name}:\n{text}");
-            // Units and meanings travel with it: the reference file's comments are all there.
-            assert!(text.contains("# g/s^2; cover spring stiffness K_c"), "{name}");
-            assert!(text.lines().filter(|l| l.contains('=') && !l.starts_with('#')).all(|l| l.contains('#')), "{name}:\n{text}");
-        }
-        let anchor = commented_preset("anchor", &Scene::preset("anchor").unwrap());
-        assert!(anchor.contains("law = \"hooke\""), "{anchor}");
-        assert!(anchor.contains("[`anchor`; paper: \"paper\"]"), "{anchor}");
-    }
-}

@@ -1,29 +1,12 @@
-//! `slipmap stats`: the statistics we compare with the LAMMPS twin (statistics, not trajectories),
+//! Signal statistics (`slipmap stats`): the statistics we compare with the LAMMPS twin (statistics, not trajectories),
 //! computed the same way from either tool's output.
 
-use std::path::PathBuf;
+use std::path::Path;
 
-use anyhow::{bail, Context};
-use clap::Args;
 use rustfft::{num_complex::Complex, FftPlanner};
 use serde::Serialize;
 
-use crate::{input_error, Failure};
-
-#[derive(Args, Debug)]
-pub struct StatsArgs {
-    /// A slipmap signal.csv, or a LAMMPS force_<tag>.dat of the twin (then give --lammps-dt).
-    pub file: PathBuf,
-    /// The file is the LAMMPS twin's output; its rows are steps of this dt (s).
-    #[arg(long, value_name = "DT_S")]
-    pub lammps_dt: Option<f64>,
-    /// Disk diameter (cm), to express the cover's rise in d.
-    #[arg(long, default_value_t = 0.02)]
-    pub diameter: f64,
-    /// Print JSON.
-    #[arg(long)]
-    pub json: bool,
-}
+use crate::StudyError;
 
 /// Signal statistics (units: dyn, s, d).
 #[derive(Debug, Serialize)]
@@ -47,21 +30,12 @@ pub struct SignalStats {
     pub median_drop_dyn: f64,
 }
 
-pub fn stats(a: StatsArgs) -> Result<(), Failure> {
-    let (t, f, fy, y) = read(&a).map_err(input_error)?;
-    let s = compute(&t, &f, &fy, &y, a.diameter).map_err(input_error)?;
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&s)?);
-    } else {
-        println!("{}", serde_json::to_string(&s)?);
-    }
-    Ok(())
-}
+/// (t s, F_res dyn, F_y dyn, cover y cm).
+pub type Columns = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
-type Columns = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
-
-fn read(a: &StatsArgs) -> anyhow::Result<Columns> {
-    let text = std::fs::read_to_string(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;
+/// Read a slipmap signal.csv, or (with `lammps_dt`, s per row) the LAMMPS twin's force file.
+pub fn read(file: &Path, lammps_dt: Option<f64>) -> Result<Columns, StudyError> {
+    let text = std::fs::read_to_string(file).map_err(|e| StudyError::Invalid(format!("cannot read {}: {e}", file.display())))?;
     let (mut t, mut f, mut fy, mut y) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for (n, line) in text.lines().enumerate() {
         let line = line.trim();
@@ -77,8 +51,8 @@ fn read(a: &StatsArgs) -> anyhow::Result<Columns> {
             .iter()
             .map(|s| s.parse::<f64>())
             .collect::<Result<_, _>>()
-            .with_context(|| format!("{}: line {}: not numbers: {line}", a.file.display(), n + 1))?;
-        match a.lammps_dt {
+            .map_err(|e| StudyError::Invalid(format!("{}: line {}: not numbers: {line}: {e}", file.display(), n + 1)))?;
+        match lammps_dt {
             // step <Fx> <Fy> F_spring x_cover y_cover vx_cover x_tether; F_res = -Fx.
             Some(dt) if v.len() >= 6 => {
                 t.push(v[0] * dt);
@@ -92,16 +66,23 @@ fn read(a: &StatsArgs) -> anyhow::Result<Columns> {
                 fy.push(v[2]);
                 y.push(v[5]);
             }
-            _ => bail!("{}: line {}: expected {} columns", a.file.display(), n + 1, if a.lammps_dt.is_some() { 8 } else { 7 }),
+            _ => {
+                return Err(StudyError::Invalid(format!(
+                    "{}: line {}: expected {} columns",
+                    file.display(),
+                    n + 1,
+                    if lammps_dt.is_some() { 8 } else { 7 }
+                )))
+            }
         }
     }
     if t.len() < 16 {
-        bail!("{}: {} rows; at least 16 are needed", a.file.display(), t.len());
+        return Err(StudyError::Invalid(format!("{}: {} rows; at least 16 are needed", file.display(), t.len())));
     }
     Ok((t, f, fy, y))
 }
 
-pub fn compute(t: &[f64], f: &[f64], fy: &[f64], y: &[f64], d: f64) -> anyhow::Result<SignalStats> {
+pub fn compute(t: &[f64], f: &[f64], fy: &[f64], y: &[f64], d: f64) -> Result<SignalStats, StudyError> {
     let n = f.len();
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
     let mf = mean(f);

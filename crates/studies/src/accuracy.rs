@@ -1,4 +1,4 @@
-//! `slipmap accuracy`: what accuracy costs in wall time (a work-precision study).
+//! The accuracy study (`slipmap accuracy`): what accuracy costs in wall time (a work-precision study).
 //!
 //! Two cells of the `paper` preset (K_c = 10 at 2 d/s; K_c = ∞ at 50 d/s), several seeds. One knob
 //! is moved at a time from the defaults; each setting's signal is compared with the finest setting
@@ -12,51 +12,42 @@
 //! (the damping ratio kept); Verlet skin; output interval; simulated length (prefixes of the
 //! default run).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::anyhow;
-use clap::Args;
-use plotters::prelude::*;
 use rayon::prelude::*;
 use serde::Serialize;
 use slipmap_classify::{classify, features, Region, ShearSignal, Thresholds};
 use slipmap_engine::{prepare, shear, Plan, Scene, SignalBuffer};
 
-use crate::Failure;
+use crate::StudyError;
 
-#[derive(Args)]
-pub struct AccuracyArgs {
+/// What the study runs.
+#[derive(Clone, Debug)]
+pub struct AccuracyOptions {
     /// Output folder.
-    #[arg(long, value_name = "DIR", default_value = "results/accuracy")]
     pub out: PathBuf,
     /// Seeds per cell.
-    #[arg(long, default_value_t = 3)]
     pub seeds: u64,
     /// Simulated shear time of every run (s); the first fifth is discarded as the transient.
-    #[arg(long, value_name = "S", default_value_t = 8.0)]
     pub duration: f64,
     /// Runs in parallel.
-    #[arg(long, default_value_t = 2, value_parser = crate::at_least_one)]
     pub jobs: usize,
-    /// Only redraw OUT/accuracy.png from OUT/accuracy.json (no run).
-    #[arg(long)]
-    pub replot: bool,
 }
 
 /// The cells of the study: (name, K_c override, rate d/s).
-const CELLS: [(&str, &str, f64); 2] = [("K_c = 10, 2 d/s", "10.0", 2.0), ("K_c = inf, 50 d/s", "\"inf\"", 50.0)];
+pub const PROBE_CELLS: [(&str, &str, f64); 2] = [("K_c = 10, 2 d/s", "10.0", 2.0), ("K_c = inf, 50 d/s", "\"inf\"", 50.0)];
 
 /// One knob: its scene key (or the stiffness pair, or the length prefix), settings, the default,
 /// and the reference (the finest setting).
-struct Knob {
-    name: &'static str,
-    settings: &'static [f64],
-    default: f64,
-    reference: f64,
+pub struct Knob {
+    pub name: &'static str,
+    pub settings: &'static [f64],
+    pub default: f64,
+    pub reference: f64,
 }
 
-const KNOBS: [Knob; 5] = [
+pub const KNOBS: [Knob; 5] = [
     Knob { name: "dt_fraction", settings: &[10.0, 20.0, 35.0, 50.0, 100.0, 200.0], default: 50.0, reference: 200.0 },
     Knob { name: "stiffness_scale", settings: &[0.25, 0.5, 1.0, 2.0, 4.0], default: 1.0, reference: 4.0 },
     Knob { name: "skin_d", settings: &[0.05, 0.1, 0.2, 0.4], default: 0.2, reference: 0.05 },
@@ -66,7 +57,7 @@ const KNOBS: [Knob; 5] = [
 ];
 
 /// The pseudo-knob of the seed-to-seed scatter at the defaults (every pair of seeds).
-const SEED_FLOOR: &str = "seed_to_seed";
+pub const SEED_FLOOR: &str = "seed_to_seed";
 
 /// What one run gives.
 #[derive(Clone, Debug)]
@@ -80,31 +71,31 @@ struct RunResult {
 }
 
 #[derive(Serialize, serde::Deserialize)]
-struct Point {
-    cell: String,
-    knob: String,
-    setting: f64,
-    is_default: bool,
-    seeds: usize,
+pub struct Point {
+    pub cell: String,
+    pub knob: String,
+    pub setting: f64,
+    pub is_default: bool,
+    pub seeds: usize,
     /// Median over seeds of the wall time of one run (s).
     #[serde(deserialize_with = "nan_if_null")]
-    wall_s: f64,
+    pub wall_s: f64,
     /// Median over seeds of |Δμ_eff| / μ_eff,ref.
     #[serde(deserialize_with = "nan_if_null")]
-    mu_eff_error: f64,
+    pub mu_eff_error: f64,
     /// Median over seeds of |Δσ| / σ_ref.
     #[serde(deserialize_with = "nan_if_null")]
-    sd_error: f64,
+    pub sd_error: f64,
     /// Median over seeds of the KS distance to the reference (0–1).
     #[serde(deserialize_with = "nan_if_null")]
-    ks_intervals: f64,
+    pub ks_intervals: f64,
     #[serde(deserialize_with = "nan_if_null")]
-    ks_drops: f64,
+    pub ks_drops: f64,
     /// Fraction of seeds whose region equals the reference's.
     #[serde(deserialize_with = "nan_if_null")]
-    label_agreement: f64,
+    pub label_agreement: f64,
     /// Runs that failed (their seeds are left out of the medians).
-    failures: Vec<String>,
+    pub failures: Vec<String>,
 }
 
 /// JSON writes a NaN (a point whose every seed failed) as null; read it back as NaN.
@@ -112,9 +103,9 @@ fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> 
     <Option<f64> as serde::Deserialize>::deserialize(d).map(|v| v.unwrap_or(f64::NAN))
 }
 
-fn scene_for(cell: usize, seed: u64, knob: &Knob, setting: f64, duration: f64) -> anyhow::Result<Scene> {
-    let (_, kc, rate) = CELLS[cell];
-    let base = Scene::preset("paper").map_err(|e| anyhow!(e))?;
+fn scene_for(cell: usize, seed: u64, knob: &Knob, setting: f64, duration: f64) -> Result<Scene, StudyError> {
+    let (_, kc, rate) = PROBE_CELLS[cell];
+    let base = Scene::preset("paper")?;
     let mut sets = vec![
         format!("drive.kc_g_s2={kc}"),
         format!("drive.rate_d_s={rate}"),
@@ -139,16 +130,16 @@ fn scene_for(cell: usize, seed: u64, knob: &Knob, setting: f64, duration: f64) -
         "sample_every_steps" => sets.push(format!("numerics.sample_every_steps={}", setting as u64)),
         _ => {}
     }
-    base.with_overrides(&sets).map_err(|e| anyhow!(e))
+    Ok(base.with_overrides(&sets)?)
 }
 
-fn run_one(scene: &Scene) -> anyhow::Result<(f64, Vec<slipmap_engine::Sample>)> {
-    let plan = Plan::new(scene, None).map_err(|e| anyhow!(e))?;
-    let packing = prepare(&plan).map_err(|e| anyhow!("preparing: {e}"))?;
+fn run_one(scene: &Scene) -> Result<(f64, Vec<slipmap_engine::Sample>), String> {
+    let plan = Plan::new(scene, None).map_err(|e| e.to_string())?;
+    let packing = prepare(&plan).map_err(|e| format!("preparing: {e}"))?;
     // The cost of the shear only (the preparation is shared by every drive of a sweep).
     let t0 = Instant::now();
     let mut sig = SignalBuffer::default();
-    shear(&plan, &packing, &mut sig).map_err(|e| anyhow!("shearing: {e}"))?;
+    shear(&plan, &packing, &mut sig).map_err(|e| format!("shearing: {e}"))?;
     Ok((t0.elapsed().as_secs_f64(), sig.rows))
 }
 
@@ -216,25 +207,35 @@ fn ks(a: &[f64], b: &[f64]) -> f64 {
     d
 }
 
-pub fn run(a: AccuracyArgs) -> Result<(), Failure> {
+/// Check the options (before anything is locked or run).
+pub fn validate(a: &AccuracyOptions) -> Result<(), StudyError> {
     if !(a.duration.is_finite() && a.duration > 0.0) || a.seeds == 0 {
-        return Err(crate::input_error(anyhow!("--duration must be > 0 s and --seeds ≥ 1")));
+        return Err(StudyError::Invalid("--duration must be > 0 s and --seeds ≥ 1".into()));
     }
-    let _lock = crate::lock::lock_folder(&a.out)?;
-    if a.replot {
-        let path = a.out.join("accuracy.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| crate::input_error(anyhow!("{}: cannot read: {e}", path.display())))?;
-        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| crate::input_error(anyhow!("{}: {e}", path.display())))?;
-        let points: Vec<Point> = serde_json::from_value(v["points"].clone())
-            .map_err(|e| crate::input_error(anyhow!("{}: `points`: {e}", path.display())))?;
-        plot(&points, &a.out.join("accuracy.png"))?;
-        eprintln!("redrew {}", a.out.join("accuracy.png").display());
-        return Ok(());
-    }
+    Ok(())
+}
+
+/// The points of a finished study, from `OUT/accuracy.json` (to redraw its plot).
+pub fn read_points(out: &Path) -> Result<Vec<Point>, StudyError> {
+    let v = crate::read_json(&out.join("accuracy.json"))?;
+    serde_json::from_value(v["points"].clone())
+        .map_err(|e| StudyError::Invalid(format!("{}: `points`: {e}", out.join("accuracy.json").display())))
+}
+
+/// The study's results: its points (for the plot) and its table (also in `OUT/accuracy.md`).
+pub struct AccuracyStudy {
+    pub points: Vec<Point>,
+    pub markdown: String,
+}
+
+/// Run the study, write `OUT/accuracy.json` and `OUT/accuracy.md`; `ran` is told after each run
+/// (of `runs` in all).
+pub fn run(a: &AccuracyOptions, ran: &(dyn Fn(usize) + Sync)) -> Result<AccuracyStudy, StudyError> {
+    validate(a)?;
     // Every distinct scene runs once (the knobs' defaults coincide); the length knob reuses the
     // default run's prefixes.
     let mut keys = Vec::new();
-    for cell in 0..CELLS.len() {
+    for cell in 0..PROBE_CELLS.len() {
         for seed in 1..=a.seeds {
             for (k, knob) in KNOBS.iter().enumerate().take(4) {
                 for &s in knob.settings {
@@ -246,21 +247,20 @@ pub fn run(a: AccuracyArgs) -> Result<(), Failure> {
     let mut unique: Vec<(String, &Scene)> = keys.iter().map(|(_, sc)| (sc.to_toml(), sc)).collect();
     unique.sort_by(|x, y| x.0.cmp(&y.0));
     unique.dedup_by(|x, y| x.0 == y.0);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.jobs.max(1)).build()?;
-    let bar = indicatif::ProgressBar::new(unique.len() as u64);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.jobs.max(1)).build().map_err(|e| StudyError::Run(e.to_string()))?;
+    let total = unique.len();
     // A run that fails (the d/4 guard at a too coarse step, say) is a result, not an abort.
     let done: Vec<(String, Result<(f64, Vec<slipmap_engine::Sample>), String>)> = pool.install(|| {
         unique
             .par_iter()
             .with_max_len(1)
             .map(|(text, scene)| {
-                let r = run_one(scene).map_err(|e| format!("{e:#}"));
-                bar.inc(1);
+                let r = run_one(scene);
+                ran(total);
                 (text.clone(), r)
             })
             .collect()
     });
-    bar.finish_and_clear();
     let by_scene: std::collections::BTreeMap<_, _> = done.into_iter().collect();
     let mut runs = std::collections::BTreeMap::new();
     for (key, scene) in &keys {
@@ -268,9 +268,9 @@ pub fn run(a: AccuracyArgs) -> Result<(), Failure> {
     }
     let get = |cell: usize, seed: u64, k: usize, s: f64| runs[&(cell, seed, k, s.to_bits())];
     let mut points = Vec::new();
-    for (cell, (cell_name, _, _)) in CELLS.iter().enumerate() {
+    for (cell, (cell_name, _, _)) in PROBE_CELLS.iter().enumerate() {
         let default_scene = scene_for(cell, 1, &KNOBS[0], 50.0, a.duration)?;
-        let auto_every = Plan::new(&default_scene, None).map_err(|e| anyhow!(e))?.preflight.sample_every as f64;
+        let auto_every = Plan::new(&default_scene, None).map_err(|e| StudyError::Run(e.to_string()))?.preflight.sample_every as f64;
         for (k, knob) in KNOBS.iter().enumerate() {
             let default = if knob.name == "sample_every_steps" { auto_every } else { knob.default };
             for &s in knob.settings {
@@ -297,7 +297,7 @@ pub fn run(a: AccuracyArgs) -> Result<(), Failure> {
     }
     // The floor: two different packings at the default setting differ by this much, so a knob's
     // error at or below it is indistinguishable from a change of seed (the runs are chaotic).
-    for (cell, (cell_name, _, _)) in CELLS.iter().enumerate() {
+    for (cell, (cell_name, _, _)) in PROBE_CELLS.iter().enumerate() {
         let mut pairs = Vec::new();
         for i in 1..=a.seeds {
             for j in i + 1..=a.seeds {
@@ -320,14 +320,13 @@ pub fn run(a: AccuracyArgs) -> Result<(), Failure> {
         "reference": "per knob, its finest setting (dt_fraction 200, stiffness ×4, skin 0.05 d, every 5 steps, the full length)",
         "points": points,
     });
-    crate::atomic::write_atomic(&a.out.join("accuracy.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
-    crate::atomic::write_atomic(&a.out.join("accuracy.md"), markdown(&points, &a).as_bytes())?;
-    plot(&points, &a.out.join("accuracy.png"))?;
-    println!("{}", markdown(&points, &a));
-    Ok(())
+    slipmap_sweep::atomic::write_json(&a.out.join("accuracy.json"), &json, "accuracy.json")?;
+    let markdown = markdown(&points, a);
+    slipmap_sweep::atomic::write_atomic(&a.out.join("accuracy.md"), markdown.as_bytes())?;
+    Ok(AccuracyStudy { points, markdown })
 }
 
-fn markdown(points: &[Point], a: &AccuracyArgs) -> String {
+fn markdown(points: &[Point], a: &AccuracyOptions) -> String {
     let mut s = format!(
         "# Accuracy against cost (`slipmap accuracy --seeds {} --duration {}`)\n\n\
          Errors against each knob's finest setting on the same seed (median over {} seeds); wall time of \
@@ -358,79 +357,4 @@ fn markdown(points: &[Point], a: &AccuracyArgs) -> String {
         );
     }
     s
-}
-
-fn plot(points: &[Point], path: &std::path::Path) -> anyhow::Result<()> {
-    use crate::axes::{draw_legend, log_ticks, tick_label, Mark};
-    use crate::plot::drawing_error as e;
-    use plotters::coord::combinators::BindKeyPoints;
-    crate::cli_classify::font();
-    let root = BitMapBackend::new(path, (1500, 900)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let panels = root.split_evenly((2, 3));
-    let colours = [RGBColor(0, 90, 180), RGBColor(200, 60, 0)];
-    for (panel, knob) in panels.iter().zip(KNOBS.iter()) {
-        let pts: Vec<&Point> =
-            points.iter().filter(|p| p.knob == knob.name && p.setting != knob.reference && p.seeds > 0).collect();
-        let floor = 1e-4;
-        let (wmin, wmax) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.wall_s), b.max(p.wall_s)));
-        let (wmin, wmax) = if wmin.is_finite() && wmax > 0.0 { (wmin / 1.5, wmax * 1.5) } else { (0.1, 10.0) };
-        // Ticks chosen here: a range inside one decade got no labels at all from plotters.
-        let mut chart = ChartBuilder::on(panel)
-            .caption(format!("{} (reference {})", knob.name, knob.reference), ("sans-serif", 17))
-            .margin(12)
-            .x_label_area_size(38)
-            .y_label_area_size(55)
-            .build_cartesian_2d(
-                (wmin..wmax).log_scale().with_key_points(log_ticks(wmin, wmax)),
-                (floor..2.0f64).log_scale().with_key_points(vec![1e-4, 1e-3, 0.01, 0.1, 1.0]),
-            )
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc("wall time of one run (s)")
-            .y_desc("|Δμ_eff| / μ_eff")
-            .x_label_formatter(&tick_label)
-            .y_label_formatter(&|v| if *v <= 1e-4 { "≤ 1e-4".into() } else { tick_label(v) })
-            .label_style(("sans-serif", 12))
-            .draw()
-            .map_err(e)?;
-        for (c, (cell, _, _)) in CELLS.iter().enumerate() {
-            // The seed-to-seed floor of this cell, dashed.
-            if let Some(f) = points.iter().find(|p| p.knob == SEED_FLOOR && p.cell == *cell) {
-                let y = f.mu_eff_error.max(floor);
-                chart.draw_series(DashedLineSeries::new(vec![(wmin, y), (wmax, y)], 6, 4, colours[c].stroke_width(1))).map_err(e)?;
-            }
-            let mut series: Vec<&&Point> = pts.iter().filter(|p| p.cell == *cell).collect();
-            series.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
-            let xy: Vec<(f64, f64)> = series.iter().map(|p| (p.wall_s, p.mu_eff_error.max(floor))).collect();
-            let col = colours[c];
-            chart.draw_series(LineSeries::new(xy.clone(), col.stroke_width(2))).map_err(e)?;
-            for p in &series {
-                let at = (p.wall_s, p.mu_eff_error.max(floor));
-                let size = if p.is_default { 8 } else { 4 };
-                chart.draw_series(std::iter::once(Circle::new(at, size, col.filled()))).map_err(e)?;
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        if p.is_default && knob.name == "dt_fraction" { format!("{} = quick, full", p.setting) } else { format!("{}", p.setting) },
-                        at,
-                        ("sans-serif", 11),
-                    )))
-                    .map_err(e)?;
-            }
-        }
-    }
-    // One legend for all panels, in the sixth (empty) one: none covers data.
-    if let Some(key) = panels.get(KNOBS.len()) {
-        let mut entries = Vec::new();
-        for (c, (cell, _, _)) in CELLS.iter().enumerate() {
-            entries.push((format!("{cell}: error against the knob's reference"), Mark::Line(colours[c], 2)));
-            entries.push((format!("{cell}: seed-to-seed scatter at the defaults"), Mark::Dashed(colours[c])));
-        }
-        entries.push(("large dot: the default setting; labels: the setting".into(), Mark::Dot(BLACK)));
-        entries.push(("errors below 1e-4 are drawn at 1e-4".into(), Mark::Dot(RGBColor(150, 150, 150))));
-        draw_legend(key, &entries, 60)?;
-    }
-    root.present().map_err(e)?;
-    Ok(())
 }

@@ -1,0 +1,104 @@
+//! `slipmap figures`: the four built-in sweeps, then figures 1-5 and the claims table.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::Args;
+use slipmap_classify::Region;
+use slipmap_sweep::{diagram, runner, CellRecord, PlanFile, Store};
+
+use crate::cmd::sweep::{kd_of, load_plan, GridArgs};
+use crate::Failure;
+
+#[derive(Args, Debug)]
+pub struct FiguresArgs {
+    /// quick (minutes) or full (hours).
+    #[arg(long, default_value = "quick")]
+    pub fidelity: String,
+    /// Where results/figN/ go.
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// Cells run in parallel (threads), >= 1.
+    #[arg(long, default_value_t = 2, value_parser = crate::at_least_one)]
+    pub jobs: usize,
+    /// No progress bars and no summary line.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// The four built-in sweeps, then figures 1–5 and the claims table.
+pub fn figures(a: FiguresArgs) -> Result<(), Failure> {
+    let _lock = crate::lock_folder(&a.out)?;
+    let t = Instant::now();
+    let grid = GridArgs { fidelity: a.fidelity.clone(), kc: None, rates: None, seeds: None, signal: None };
+    let mut diagrams = Vec::new();
+    let mut all_records = Vec::new();
+    let mut timing = Vec::new();
+    for fig in ["fig1", "fig2", "fig3", "fig4"] {
+        let t_fig = Instant::now();
+        let plan = load_plan(fig, &grid)?;
+        let dir = a.out.join(fig);
+        // Also locked on its own: a `sweep fig1 --out results/fig1` must not run into it.
+        let _fig_lock = crate::lock_folder(&dir)?;
+        let store = Store::new(dir.clone());
+        let cells: Vec<_> = plan.cells.iter().collect();
+        let records = runner::run_cells(&plan, &cells, &store, a.jobs, &crate::progress::CellBar::new(a.quiet))?;
+        PlanFile::of(&plan, None).write(&store)?;
+        let d = diagram::diagram(&plan, &records);
+        diagram::write_diagram(&dir, &d)?;
+        slipmap_plot::diagram::plot_diagram(&d, &dir.join(fig), Some(kd_of(&plan)))?;
+        timing.push((fig, t_fig.elapsed().as_secs_f64()));
+        all_records.extend(records.into_iter().map(|r| (dir.clone(), r)));
+        diagrams.push(d);
+    }
+    figure5(&a.out, &all_records)?;
+    let claims = slipmap_studies::claims::table(&diagrams);
+    fs::write(a.out.join("claims.md"), &claims)?;
+    let mut summary = format!("# slipmap figures, {} fidelity\n\nwall time on {} job(s): {:.0} s\n\n", a.fidelity, a.jobs, t.elapsed().as_secs_f64());
+    for (fig, s) in &timing {
+        summary += &format!("- {fig}: {s:.0} s\n");
+    }
+    fs::write(a.out.join("timing.md"), summary)?;
+    if !a.quiet {
+        eprintln!("figures 1-5 and claims.md in {} ({:.0} s)", a.out.display(), t.elapsed().as_secs_f64());
+    }
+    Ok(())
+}
+
+/// Figure 5: for regions II, IV and III, the most confident cell across the four sweeps.
+fn figure5(out: &Path, records: &[(PathBuf, CellRecord)]) -> anyhow::Result<()> {
+    let mut examples = Vec::new();
+    let mut missing = Vec::new();
+    for region in [Region::II, Region::IV, Region::III] {
+        let best = records
+            .iter()
+            .filter(|(_, r)| r.region_grains == region)
+            .max_by(|a, b| a.1.confidence_grains.total_cmp(&b.1.confidence_grains).then(b.1.hash.cmp(&a.1.hash)));
+        let Some((dir, r)) = best else {
+            missing.push(region);
+            continue;
+        };
+        let csv = Store::new(dir.clone()).cell_csv(&r.hash);
+        let text = fs::read_to_string(&csv).with_context(|| format!("cannot read {}", csv.display()))?;
+        let (mut t, mut f) = (Vec::new(), Vec::new());
+        for line in text.lines().skip(1) {
+            let v: Vec<f64> = line.split(',').filter_map(|x| x.parse().ok()).collect();
+            if v.len() == 7 && v[0] > r.discarded_s {
+                t.push(v[0]);
+                f.push(v[1]);
+            }
+        }
+        examples.push(slipmap_plot::diagram::Example {
+            region,
+            label: format!("region {region}: {} K_c = {} g/s², {} d/s, seed {} (confidence {:.2})", r.sweep, r.kc, r.rate, r.seed, r.confidence_grains),
+            t,
+            f,
+        });
+    }
+    let dir = out.join("fig5");
+    fs::create_dir_all(&dir)?;
+    Ok(slipmap_plot::diagram::plot_examples(&examples, &missing, &dir.join("fig5"))?)
+}
+

@@ -1,0 +1,188 @@
+//! A cell: one resolved scene simulated, its stationary part classified (both the grains' force
+//! and the spring force), and the record stored as `cells/<hash>.json` beside its signal.
+
+use std::fs;
+use std::io::BufWriter;
+use std::path::Path;
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+use slipmap_classify::{classify, Region, ShearSignal, Streaming, Thresholds};
+use slipmap_engine::{engine_from_packing, shear_engine, CsvSink, Plan, Stiffness, Tee};
+
+use crate::error::{Error, IoPath, Result};
+use crate::stopping::{EarlyStop, SWEEP_HOLD};
+use crate::store::{Packings, Store};
+use crate::sweep_plan::{Cell, SignalChoice, CELL_RULES};
+
+/// A finished cell, as stored in `DIR/cells/<hash>.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CellRecord {
+    pub hash: String,
+    pub rules: String,
+    pub engine_version: String,
+    pub sweep: String,
+    #[serde(with = "kc_serde")]
+    pub kc: Stiffness,
+    pub rate: f64,
+    pub seed: u64,
+    /// "ok", or "failed" with `error` (the guard stopped the run).
+    pub status: String,
+    pub error: Option<String>,
+    /// Region and confidence of the grains' force and of the spring force.
+    pub region_grains: Region,
+    pub confidence_grains: f64,
+    pub region_spring: Region,
+    pub confidence_spring: f64,
+    pub planned_s: f64,
+    pub sim_time_s: f64,
+    pub discarded_s: f64,
+    pub stopped_early: bool,
+    pub wall_s: f64,
+    pub max_overlap_d: f64,
+    /// When the guard stopped the cell: which pair kinds overloaded and how.
+    #[serde(default)]
+    pub guard: Option<GuardStop>,
+    /// Cover height change over the classified part (d): a packing that compacts is not stationary.
+    pub cover_drift_d: f64,
+    /// The classifier reports (JSON schema `slipmap_classify::SCHEMA`).
+    pub report_grains: serde_json::Value,
+    pub report_spring: serde_json::Value,
+    /// The resolved scene (TOML).
+    pub scene: String,
+}
+
+/// What the overlap guard saw when it stopped a cell (`slipmap_engine::Overload`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct GuardStop {
+    /// Kinds of the pairs beyond d/4, sorted: "grain-grain", "grain-blade", "grain-cover", "grain-bottom".
+    pub pair_kinds: Vec<String>,
+    /// "impact" or "slow", of the worst pair (see `Overload::impact`).
+    pub overload: String,
+    /// The worst pair's approach speed (cm/s, > 0 closing).
+    pub approach_cm_s: f64,
+}
+
+impl GuardStop {
+    fn of(e: &slipmap_engine::RunError) -> Option<GuardStop> {
+        let slipmap_engine::RunError::Overlap { overloads, .. } = e else { return None };
+        let worst = overloads.first()?;
+        let mut kinds: Vec<_> = overloads.iter().map(|o| o.kind).collect();
+        kinds.sort();
+        kinds.dedup();
+        Some(GuardStop {
+            pair_kinds: kinds.iter().map(|k| k.name().to_string()).collect(),
+            overload: if worst.impact { "impact" } else { "slow" }.into(),
+            approach_cm_s: worst.approach_cm_s,
+        })
+    }
+}
+
+pub mod kc_serde {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use slipmap_engine::Stiffness;
+    pub fn serialize<S: Serializer>(k: &Stiffness, s: S) -> Result<S::Ok, S::Error> {
+        k.serialize(s)
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Stiffness, D::Error> {
+        Stiffness::deserialize(d)
+    }
+}
+
+impl CellRecord {
+    pub fn region(&self, s: SignalChoice) -> (Region, f64) {
+        match s {
+            SignalChoice::Grains => (self.region_grains, self.confidence_grains),
+            SignalChoice::Spring => (self.region_spring, self.confidence_spring),
+        }
+    }
+}
+
+/// Run one cell to its record (and its signal CSV, written first).
+pub fn run_cell(cell: &Cell, sweep: &str, store: &Store, packings: &Packings) -> Result<CellRecord> {
+    let t0 = Instant::now();
+    let plan = Plan::new(&cell.scene, None).map_err(|e| Error::Engine(e.to_string()))?;
+    let pf = &plan.preflight;
+    let packing = packings.get(&plan, store).map_err(|e| Error::Engine(format!("preparing the packing: {e}")))?;
+    let mut engine = engine_from_packing(&plan, &packing).map_err(|e| Error::Engine(e.to_string()))?;
+    let csv_tmp = store.cells().join(format!("{}.csv.partial", cell.hash));
+    let mut csv = CsvSink::new(BufWriter::new(fs::File::create(&csv_tmp).creating(&csv_tmp)?));
+    let discard_step = (cell.discard_s / pf.dt_s).round() as u64;
+    let mut stop = EarlyStop {
+        discard_step,
+        enabled: cell.early_stop,
+        rule: SWEEP_HOLD,
+        row_dt_s: pf.sample_every as f64 * pf.dt_s,
+        cycle_s: cell.cycle_s,
+        stream: Streaming::new(Thresholds::default()),
+        stopped: false,
+    };
+    let outcome = shear_engine(&plan, &mut engine, &mut Tee(&mut csv, &mut stop));
+    drop(csv);
+    let (status, error, sim_time, overlap) = match &outcome {
+        Ok(o) => ("ok", None, o.sim_time_s, o.max_overlap_d),
+        Err(e) => ("failed", Some(e.to_string()), engine.step as f64 * pf.dt_s, engine.max_overlap),
+    };
+    // Classify the stationary part of both forces from the written signal.
+    let (mut t, mut fg, mut fs_, mut y) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for v in read_cell_rows(&csv_tmp).reading(&csv_tmp)?.into_iter().filter(|v| v[0] > cell.discard_s) {
+        t.push(v[0]);
+        fg.push(v[1]);
+        fs_.push(v[3]);
+        y.push(v[5]);
+    }
+    let th = Thresholds::default();
+    let judge = |f: &[f64]| -> (Region, f64, serde_json::Value) {
+        if f.len() < slipmap_classify::MIN_SAMPLES || status != "ok" {
+            return (Region::Undetermined, 0.0, serde_json::Value::Null);
+        }
+        let sig = ShearSignal { t0: t[0], dt: (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64, values: f.to_vec() };
+        let r = classify(&sig, &th);
+        (r.region, r.confidence, serde_json::to_value(&r).unwrap_or_default())
+    };
+    let (rg, cg, jg) = judge(&fg);
+    let (rs, cs, js) = judge(&fs_);
+    let d = cell.scene.cell.diameter_cm;
+    fs::rename(&csv_tmp, store.cell_csv(&cell.hash)).map_err(|source| Error::Rename { path: store.cell_csv(&cell.hash), source })?;
+    Ok(CellRecord {
+        hash: cell.hash.clone(),
+        rules: CELL_RULES.into(),
+        engine_version: slipmap_engine::ENGINE_VERSION.into(),
+        sweep: sweep.into(),
+        kc: cell.kc,
+        rate: cell.rate,
+        seed: cell.seed,
+        status: status.into(),
+        error,
+        region_grains: rg,
+        confidence_grains: cg,
+        region_spring: rs,
+        confidence_spring: cs,
+        planned_s: pf.shear_steps as f64 * pf.dt_s,
+        sim_time_s: sim_time,
+        discarded_s: cell.discard_s,
+        stopped_early: stop.stopped,
+        wall_s: t0.elapsed().as_secs_f64(),
+        max_overlap_d: overlap,
+        guard: outcome.as_ref().err().and_then(GuardStop::of),
+        cover_drift_d: if y.len() > 1 { (y[y.len() - 1] - y[0]) / d } else { 0.0 },
+        report_grains: jg,
+        report_spring: js,
+        scene: cell.scene.to_toml(),
+    })
+}
+
+/// The rows of a cell's signal CSV (t_s, f_res_dyn, f_y_dyn, f_spring_dyn, x, y, vx); rows that are
+/// not seven numbers are skipped.
+pub fn read_cell_rows(path: &Path) -> std::io::Result<Vec<[f64; 7]>> {
+    let text = fs::read_to_string(path)?;
+    Ok(text
+        .lines()
+        .skip(1)
+        .filter_map(|line| {
+            let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+            v.try_into().ok()
+        })
+        .collect())
+}
+

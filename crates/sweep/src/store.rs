@@ -1,0 +1,156 @@
+//! The store: a sweep's content-addressed output folder. `cells/<hash>.json` is a finished cell,
+//! `cells/<hash>.csv` its signal, `packings/` the prepared packings the cells share,
+//! `sweep.json` which sweep owns the folder.
+
+use std::collections::HashMap;
+use std::fs;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, OnceLock};
+
+use slipmap_engine::{packing_key, prepare, Packing, Plan};
+
+use crate::cell::CellRecord;
+use crate::error::{Error, IoPath, Result};
+use serde::{Deserialize, Serialize};
+
+use crate::sweep_plan::{Fidelity, SignalChoice, SweepPlan, CELL_RULES};
+
+/// Where a sweep writes.
+#[derive(Clone, Debug)]
+pub struct Store {
+    pub dir: PathBuf,
+}
+
+impl Store {
+    pub fn new(dir: impl Into<PathBuf>) -> Store {
+        Store { dir: dir.into() }
+    }
+    pub fn cells(&self) -> PathBuf {
+        self.dir.join("cells")
+    }
+    pub fn cell_json(&self, hash: &str) -> PathBuf {
+        self.cells().join(format!("{hash}.json"))
+    }
+    pub fn cell_csv(&self, hash: &str) -> PathBuf {
+        self.cells().join(format!("{hash}.csv"))
+    }
+    pub fn packings(&self) -> PathBuf {
+        self.dir.join("packings")
+    }
+
+    /// Read a finished cell; None when absent, partial, corrupt or from other rules.
+    pub fn load_cell(&self, hash: &str) -> Option<CellRecord> {
+        let bytes = fs::read(self.cell_json(hash)).ok()?;
+        let r: CellRecord = serde_json::from_slice(&bytes).ok()?;
+        (r.hash == hash && r.rules == CELL_RULES && r.engine_version == slipmap_engine::ENGINE_VERSION && self.cell_csv(hash).is_file())
+            .then_some(r)
+    }
+
+    /// Check (or claim) the output folder for this sweep: a folder holding another sweep is refused.
+    pub fn claim(&self, plan: &SweepPlan) -> Result<()> {
+        self.claim_name(&plan.file.name, &plan.file.title)
+    }
+
+    pub fn claim_name(&self, name: &str, title: &str) -> Result<()> {
+        fs::create_dir_all(self.cells()).creating(&self.cells())?;
+        let marker = self.dir.join("sweep.json");
+        let me = serde_json::json!({ "sweep": name, "title": title });
+        if let Ok(bytes) = fs::read(&marker) {
+            let other: serde_json::Value = serde_json::from_slice(&bytes).unwrap_or_default();
+            if other["sweep"] != me["sweep"] {
+                return Err(Error::OtherSweep { dir: self.dir.clone(), found: other["sweep"].to_string(), wanted: me["sweep"].to_string() });
+            }
+        } else {
+            crate::atomic::write_json(&marker, &me, "sweep.json")?;
+        }
+        Ok(())
+    }
+
+    /// Remove the leftovers of a killed run (their cells are recomputed).
+    pub(crate) fn remove_leftovers(&self) {
+        if let Ok(rd) = fs::read_dir(self.cells()) {
+            for e in rd.flatten() {
+                let name = e.file_name().to_string_lossy().to_string();
+                if name.ends_with(".partial") || name.contains(".tmp") {
+                    let _ = fs::remove_file(e.path());
+                }
+            }
+        }
+    }
+}
+
+/// Shared packings: prepared once per key, by whichever cell needs it first.
+#[derive(Default)]
+pub struct Packings {
+    map: Mutex<HashMap<String, Arc<OnceLock<Result<Packing, String>>>>>,
+}
+
+impl Packings {
+    pub(crate) fn get(&self, plan: &Plan, store: &Store) -> Result<Packing, String> {
+        let key = packing_key(&plan.scene);
+        let slot = self.map.lock().unwrap().entry(key.clone()).or_default().clone();
+        slot.get_or_init(|| {
+            let path = store.packings().join(format!("packing-{key}.json"));
+            if let Ok(bytes) = fs::read(&path) {
+                if let Ok(p) = serde_json::from_slice::<Packing>(&bytes) {
+                    if p.key == key {
+                        return Ok(p);
+                    }
+                }
+            }
+            let p = prepare(plan).map_err(|e| e.to_string())?;
+            let _ = fs::create_dir_all(store.packings());
+            if let Ok(bytes) = serde_json::to_vec(&p) {
+                let _ = crate::atomic::write_atomic(&path, &bytes);
+            }
+            Ok(p)
+        })
+        .clone()
+    }
+}
+
+/// `DIR/plan.json`: the cell list of a (shard of a) sweep, for `merge`. Fields in alphabetical
+/// order, as the file has always been written.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanFile {
+    /// Hashes of every cell of the whole sweep, in canonical order.
+    pub all_cells: Vec<String>,
+    pub fidelity: String,
+    /// The fidelity's settings (absent in a merged folder's plan.json).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fidelity_settings: Option<Fidelity>,
+    /// `K/N` of a shard; none for a whole sweep.
+    pub shard: Option<String>,
+    pub signal: SignalChoice,
+    pub sweep: String,
+    pub title: String,
+}
+
+impl PlanFile {
+    /// The plan.json of `plan` (or of its shard `k` of `n`).
+    pub fn of(plan: &SweepPlan, shard: Option<(usize, usize)>) -> PlanFile {
+        PlanFile {
+            all_cells: plan.cells.iter().map(|c| c.hash.clone()).collect(),
+            fidelity: plan.fidelity_name.clone(),
+            fidelity_settings: Some(plan.fidelity.clone()),
+            shard: shard.map(|(k, n)| format!("{k}/{n}")),
+            signal: plan.signal,
+            sweep: plan.file.name.clone(),
+            title: plan.file.title.clone(),
+        }
+    }
+
+    pub fn path(store: &Store) -> PathBuf {
+        store.dir.join("plan.json")
+    }
+
+    pub fn write(&self, store: &Store) -> Result<()> {
+        crate::atomic::write_json(&PlanFile::path(store), self, "plan.json")
+    }
+
+    pub fn read(store: &Store) -> Result<PlanFile> {
+        let p = PlanFile::path(store);
+        let bytes = fs::read(&p).reading(&p)?;
+        serde_json::from_slice(&bytes).map_err(|source| Error::NotJson { path: p, what: "a sweep's plan.json", source })
+    }
+}
