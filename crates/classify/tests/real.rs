@@ -1,6 +1,7 @@
 //! The real recordings of ../shared/signals/data (PROVENANCE.md): every one classifies without
 //! error, and where the source states a regime the label agrees with it. Skips, saying
-//! so, when the folder is absent (a fresh clone outside the workplace).
+//! so, when the folder is absent (a fresh clone outside the workplace); under `CI=true` (.ci/run
+//! sets SLIPMAP_SIGNALS) an absent folder fails the test instead.
 
 use std::path::PathBuf;
 
@@ -16,6 +17,10 @@ fn data_dir() -> Option<PathBuf> {
 #[test]
 fn real_recordings_classify_without_error() {
     let Some(dir) = data_dir() else {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI=true: the real recordings are required (../shared/signals/data absent; set SLIPMAP_SIGNALS)"
+        );
         eprintln!("SKIPPED real_recordings_classify_without_error: ../shared/signals/data is absent (set SLIPMAP_SIGNALS)");
         return;
     };

@@ -137,7 +137,8 @@ fn labels_given_with_confidence_at_least_0_9_are_right_95_percent_of_the_time() 
 /// round; each threshold in turn takes the candidate with the best score, ties keep the current
 /// value), printing every candidate's score. The score is the worst region's calibration accuracy,
 /// then the overall accuracy (the issue asks for both: ≥ 93 % in every region, ≥ 97 % overall). `Thresholds::default()` holds the
-/// result (so it came from this data, not from the evaluation set).
+/// result (so it came from this data, not from the evaluation set): the test asserts it, i.e. that
+/// no candidate scores better than the default value of its threshold.
 #[test]
 #[ignore = "slow (minutes); run with --ignored --nocapture to recalibrate"]
 fn calibrate_thresholds() {
@@ -161,6 +162,7 @@ fn calibrate_thresholds() {
     ];
     // CALIBRATE_ONLY=a,b restricts the search to those thresholds (in the grid's order).
     let only: Option<Vec<String>> = std::env::var("CALIBRATE_ONLY").ok().map(|v| v.split(',').map(str::to_string).collect());
+    let mut beaten = Vec::new();
     for round in 1..=1 {
         for (name, set, values) in grid.iter().filter(|g| only.as_ref().is_none_or(|o| o.iter().any(|n| n == g.0))) {
             let scores: Vec<(f64, f64)> = values
@@ -175,6 +177,7 @@ fn calibrate_thresholds() {
             let best = scores.iter().copied().fold((f64::NAN, current), |b, c| if c.1 > b.1 + 1e-12 { c } else { b });
             if best.0.is_finite() {
                 set(&mut th, best.0);
+                beaten.push(format!("{name} = {} (score {:.6} > default's {current:.6})", best.0, best.1));
             }
             println!(
                 "round {round} {name}: {} -> {}",
@@ -185,6 +188,9 @@ fn calibrate_thresholds() {
     }
     println!("chosen: {th:?}");
     print(&outcomes(CALIBRATION, &th), "calibration set, chosen");
+    // The claim: the defaults are this calibration's result, each among the best of its candidates.
+    assert!(beaten.is_empty(), "candidates beat the defaults on the calibration set: {}", beaten.join("; "));
+    assert_eq!(th, Thresholds::default());
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! A small sweep submitted through a real single-node Slurm (scripts/slurm-local.sh) gives the
 //! same diagram.json as a local run. Skips, saying so, where Slurm is not installed or we are not
-//! root (the daemons need it); `.ci/run` installs slurm-wlm and munge.
+//! root (the daemons need it); under `CI=true` (`.ci/run` installs slurm-wlm and munge) it fails
+//! instead.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -14,6 +15,7 @@ fn has(cmd: &str) -> bool {
 fn a_sweep_through_slurm_equals_a_local_run() {
     let root = Command::new("id").arg("-u").output().map(|o| String::from_utf8_lossy(&o.stdout).trim() == "0").unwrap_or(false);
     if !has("slurmctld") || !has("munged") || !root {
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "CI=true: this test needs slurm-wlm, munge and root, and must not skip");
         eprintln!("SKIPPED a_sweep_through_slurm_equals_a_local_run: needs slurm-wlm, munge and root");
         return;
     }
