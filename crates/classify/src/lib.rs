@@ -43,6 +43,16 @@ pub const MIN_SAMPLES: usize = 64;
 /// The `--json` schema this crate writes (README, "`--json` schema").
 pub const SCHEMA: &str = "slipmap-classify/2";
 
+/// A label this confident or more is *sure*: the streaming classifier settles and holds only on
+/// sure labels, and the plots draw less confident ones pale.
+pub const SURE_CONFIDENCE: f64 = 0.8;
+
+/// Version of the decision procedure: bump it whenever the same signal and the same
+/// [`Thresholds`] could get another answer (a feature computed differently, a new rule). With
+/// [`Thresholds::digest`] it identifies a label, so a sweep relabels its stored signals when either
+/// changes (and simulates nothing).
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2";
+
 /// The paper's regions, steady sliding (no stick-slip), and the honest answer when the signal is
 /// too short or too coarsely sampled.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
@@ -133,6 +143,25 @@ pub struct Thresholds {
     pub min_events: usize,
     pub min_cycles: usize,
     pub min_periods: f64,
+}
+
+impl Thresholds {
+    /// A stable digest of every threshold (SHA-256 of their JSON, field order fixed by the struct,
+    /// floats written round-trip; 32 hex digits): equal thresholds, equal digest, on any machine.
+    ///
+    /// ```
+    /// use slipmap_classify::Thresholds;
+    /// let a = Thresholds::default();
+    /// let mut b = a.clone();
+    /// b.autocorrelation += 0.01;
+    /// assert_eq!(a.digest(), Thresholds::default().digest());
+    /// assert_ne!(a.digest(), b.digest());
+    /// ```
+    pub fn digest(&self) -> String {
+        use sha2::{Digest, Sha256};
+        let json = serde_json::to_string(self).expect("thresholds always serialise");
+        Sha256::digest(json.as_bytes()).iter().take(16).map(|b| format!("{b:02x}")).collect()
+    }
 }
 
 impl Default for Thresholds {
@@ -676,7 +705,7 @@ impl Streaming {
         }
         let last = &h[h.len() - 3..];
         let r = last[0].1;
-        (r != Region::Undetermined && last.iter().all(|e| e.1 == r && e.2 >= 0.8)).then_some(r)
+        (r != Region::Undetermined && last.iter().all(|e| e.1 == r && e.2 >= SURE_CONFIDENCE)).then_some(r)
     }
 
     /// The label of the trailing run of evaluations that agree on one determined region with
@@ -684,7 +713,7 @@ impl Streaming {
     /// first evaluation to the last). None when the last evaluation is not such a label.
     /// The sweeps' stopping rule asks how long a label has *held*, in cycles, from this.
     pub fn held(&self) -> Option<(Region, usize, usize)> {
-        let sure = |e: &(usize, Region, f64)| e.1 != Region::Undetermined && e.2 >= 0.8;
+        let sure = |e: &(usize, Region, f64)| e.1 != Region::Undetermined && e.2 >= SURE_CONFIDENCE;
         let last = *self.history.last().filter(|e| sure(e))?;
         let run = self.history.iter().rev().take_while(|e| sure(e) && e.1 == last.1).count();
         let first = self.history[self.history.len() - run];

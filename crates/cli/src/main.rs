@@ -53,6 +53,9 @@ enum Command {
     /// Join shard outputs into one diagram.json, identical to an unsharded run.
     #[command(after_help = example!("slipmap merge --out big big/shards/0 big/shards/1 --plot"))]
     Merge(merge::MergeArgs),
+    /// Reclassify a sweep folder's stored signals with the current classifier; rewrite labels and diagram.json.
+    #[command(after_help = example!("slipmap relabel results/fig1"))]
+    Relabel(relabel::RelabelArgs),
     /// Draw a sweep's diagram as PNG and SVG.
     #[command(after_help = example!("slipmap plot results/fig1"))]
     Plot(plot::PlotArgs),
@@ -136,6 +139,7 @@ fn main() -> ExitCode {
         Command::Classify(a) => classify::run(a),
         Command::Sweep(a) => sweep::sweep(a),
         Command::Merge(a) => merge::merge(a),
+        Command::Relabel(a) => relabel::relabel(a),
         Command::Plot(a) => plot::plot(a),
         Command::Figures(a) => figures::figures(a),
         Command::Diff(a) => diff::diff(a),

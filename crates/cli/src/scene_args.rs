@@ -69,9 +69,7 @@ impl SceneArgs {
         };
         let mut flags: Vec<(String, String)> = Vec::new();
         if let Some(kc) = &self.kc {
-            let k: Stiffness = kc.parse().map_err(|e: String| {
-                input_error(anyhow::anyhow!("--kc {kc}: {e}; expected a number > 0 (g/s²) or `inf`"))
-            })?;
+            let k = parse_kc(kc)?;
             let set = match k {
                 Stiffness::Infinite => "drive.kc_g_s2=\"inf\"".to_string(),
                 Stiffness::Finite(v) => format!("drive.kc_g_s2={v:e}"),
@@ -106,6 +104,11 @@ impl SceneArgs {
         }
         scene.with_overrides(&self.sets).map_err(input_error)
     }
+}
+
+/// A `--kc` value (g/s², or `inf`), for `run` and the sweeps alike.
+pub fn parse_kc(kc: &str) -> Result<Stiffness, Failure> {
+    kc.parse().map_err(|e: String| input_error(anyhow::anyhow!("--kc {kc}: {e}; expected a number > 0 (g/s²) or `inf`")))
 }
 
 /// A scene error caused by one flag, told as that flag's.

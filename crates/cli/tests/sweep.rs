@@ -258,3 +258,21 @@ fn a_folder_in_use_refuses_a_second_run_naming_the_pid_and_the_first_completes_u
     assert!(stderr(&o).contains(&format!("taking over a stale lock left by process {gone_pid}")), "{}", stderr(&o));
     assert_eq!(std::fs::read(out.join("diagram.json")).unwrap(), std::fs::read(alone.join("diagram.json")).unwrap());
 }
+
+#[test]
+fn relabel_rewrites_the_same_diagram_with_the_same_classifier_and_refuses_a_non_sweep_folder() {
+    let dir = tmp("relabel");
+    let sweep = tiny(&dir, "tiny");
+    let a = dir.join("a");
+    assert!(run_sweep(&sweep, &a, &["--rates", "50"]).status.success());
+    let before = std::fs::read(a.join("diagram.json")).unwrap();
+    let d: serde_json::Value = serde_json::from_slice(&before).unwrap();
+    assert!(d["classifier"]["version"].is_string() && d["classifier"]["thresholds_digest"].is_string());
+    let o = slipmap(&["relabel", a.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("relabelled 2 cell(s)"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(a.join("diagram.json")).unwrap(), before);
+    let o = slipmap(&["relabel", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no plan.json"), "{}", stderr(&o));
+}

@@ -9,10 +9,14 @@ use slipmap_classify::Region;
 use slipmap_engine::Stiffness;
 
 use crate::axes::{linear_tick_label, log_ticks, tick_label};
-use slipmap_sweep::{Diagram, DiagramCell, SignalChoice};
+use slipmap_sweep::{Diagram, DiagramCell, RunStatus, SignalChoice};
 
 use crate::PlotError;
 use plotters::coord::combinators::BindKeyPoints;
+
+/// M of the springs-in-series estimate (PHYSICS.md §6): the cover and the grains it drags, g,
+/// of the paper's cell.
+pub const PAPER_MOVING_MASS_G: f64 = 2.539;
 
 /// Where ∞ is drawn on the K_c axis.
 pub const INF_AT: f64 = 100.0;
@@ -103,7 +107,7 @@ where
         .map_err(e)?;
     if let Some(kd) = overlay {
         // PHYSICS.md §6: the K_c ~ K_d line, and V/d = √(K_e/M)/2π where it falls in range.
-        let m = 2.539;
+        let m = PAPER_MOVING_MASS_G;
         let pts: Vec<(f64, f64)> = (0..200)
             .map(|i| 0.2 * (1500.0f64).powf(i as f64 / 199.0))
             .map(|kc| (series_rate(kc, kd, m), kc))
@@ -117,7 +121,7 @@ where
     }
     for c in &d.cells {
         let y = kc_y(c.kc);
-        let failed = c.status != "ok";
+        let failed = c.status != RunStatus::Ok;
         let p = chart.backend_coord(&(c.rate, y));
         left.draw(&marker::<DB>(c.region, failed, p)).map_err(e)?;
     }
@@ -147,7 +151,7 @@ where
     let notes = [
         format!("{} cells", d.cells.len()),
         format!("{} stopped early (label held)", n(&|c| c.stopped_early)),
-        format!("{} stopped by the guard", n(&|c| c.status != "ok")),
+        format!("{} stopped by the guard", n(&|c| c.status != RunStatus::Ok)),
         "∞ = constant velocity".to_string(),
     ];
     for (k, t) in notes.iter().enumerate() {

@@ -118,7 +118,7 @@ pub fn stopping_png(runs: &[RunSummary], path: &std::path::Path) -> Result<(), P
     for (i, r) in runs.iter().enumerate() {
         let y = i as f64;
         for w in r.evaluations.windows(2) {
-            let c = crate::diagram::colour(w[0].1).mix(if w[0].2 >= 0.8 { 1.0 } else { 0.35 });
+            let c = crate::diagram::colour(w[0].1).mix(if w[0].2 >= slipmap_classify::SURE_CONFIDENCE { 1.0 } else { 0.35 });
             chart.draw_series(std::iter::once(Rectangle::new([(w[0].0.max(0.1), y + 0.1), (w[1].0.max(0.1), y + 0.9)], c.filled()))).map_err(e)?;
         }
         if let Some(last) = r.evaluations.last() {

@@ -20,7 +20,7 @@ use slipmap_engine::Stiffness;
 use slipmap_sweep::cell::read_cell_rows;
 use slipmap_sweep::runner::{run_cells, Progress};
 use slipmap_sweep::sweep_plan::run_length;
-use slipmap_sweep::{Cell, Fidelity, GridOverride, HoldRule, Store, SweepFile, SweepPlan, BUILTIN};
+use slipmap_sweep::{Cell, Fidelity, GridOverride, HoldRule, Labeller, Store, SweepFile, SweepPlan, BUILTIN};
 
 use crate::StudyError;
 
@@ -306,7 +306,7 @@ fn long_runs(a: &StoppingOptions, tell: &dyn Fn(&str), progress: &dyn Progress) 
         let cells: Vec<&Cell> = plan.cells.iter().filter(|c| pairs.iter().any(|p| kc(p.0) == c.kc && p.1 == c.rate)).collect();
         let store = Store::new(a.out.join(name));
         tell(&format!("{name}: {} long runs", cells.len()));
-        run_cells(&plan, &cells, &store, a.jobs, progress)?;
+        run_cells(&plan, &cells, &store, a.jobs, &Labeller::default(), progress)?;
         for c in cells {
             let csv = store.cell_csv(&c.hash);
             let rows = read_cell_rows(&csv).map_err(|source| slipmap_sweep::Error::Read { path: csv.clone(), source })?;

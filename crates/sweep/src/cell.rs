@@ -11,7 +11,8 @@ use slipmap_classify::{classify, Region, ShearSignal, Streaming, Thresholds};
 use slipmap_engine::{engine_from_packing, shear_engine, CsvSink, Plan, Stiffness, Tee};
 
 use crate::error::{Error, IoPath, Result};
-use crate::stopping::{EarlyStop, SWEEP_HOLD};
+use crate::key::{signal_digest, CellKey, LabelKey, Labeller};
+use crate::stopping::{stop_thresholds, EarlyStop, SWEEP_HOLD};
 use crate::store::{Packings, Store};
 use crate::sweep_plan::{Cell, SignalChoice, CELL_RULES};
 
@@ -26,8 +27,8 @@ pub struct CellRecord {
     pub kc: Stiffness,
     pub rate: f64,
     pub seed: u64,
-    /// "ok", or "failed" with `error` (the guard stopped the run).
-    pub status: String,
+    /// `ok`, or `failed` with `error` (the guard stopped the run).
+    pub status: RunStatus,
     pub error: Option<String>,
     /// Region and confidence of the grains' force and of the spring force.
     pub region_grains: Region,
@@ -50,6 +51,68 @@ pub struct CellRecord {
     pub report_spring: serde_json::Value,
     /// The resolved scene (TOML).
     pub scene: String,
+    /// Both keys in full: what the signal and what the labels depend on. `hash` is the simulation
+    /// key's hash (the file name), `label_hash` the label key's.
+    pub key: CellKey,
+    pub label_hash: String,
+}
+
+/// How a cell's run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    /// Ran its planned length, or stopped early by the hold rule.
+    Ok,
+    /// The guard stopped it (`error` says why): its labels are undetermined.
+    Failed,
+}
+
+/// The labels of one stored signal: region, confidence and report of both forces.
+struct Labels {
+    region_grains: Region,
+    confidence_grains: f64,
+    report_grains: serde_json::Value,
+    region_spring: Region,
+    confidence_spring: f64,
+    report_spring: serde_json::Value,
+}
+
+/// Classify the stationary part (t > `discard_s`) of both forces of a cell's rows; a failed run,
+/// or one too short, is undetermined.
+fn label(rows: &[[f64; 7]], discard_s: f64, status: RunStatus, th: &Thresholds) -> Labels {
+    let (mut t, mut fg, mut fs_) = (Vec::new(), Vec::new(), Vec::new());
+    for v in rows.iter().filter(|v| v[0] > discard_s) {
+        t.push(v[0]);
+        fg.push(v[1]);
+        fs_.push(v[3]);
+    }
+    let judge = |f: &[f64]| -> (Region, f64, serde_json::Value) {
+        if f.len() < slipmap_classify::MIN_SAMPLES || status != RunStatus::Ok {
+            return (Region::Undetermined, 0.0, serde_json::Value::Null);
+        }
+        let sig = ShearSignal { t0: t[0], dt: (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64, values: f.to_vec() };
+        let r = classify(&sig, th);
+        (r.region, r.confidence, serde_json::to_value(&r).unwrap_or_default())
+    };
+    let (region_grains, confidence_grains, report_grains) = judge(&fg);
+    let (region_spring, confidence_spring, report_spring) = judge(&fs_);
+    Labels { region_grains, confidence_grains, report_grains, region_spring, confidence_spring, report_spring }
+}
+
+impl CellRecord {
+    /// Label this cell again from its stored signal (`csv`, the bytes of `cells/<hash>.csv`)
+    /// with `labeller`, and record the new label key.
+    pub fn relabel(&mut self, csv: &[u8], labeller: &Labeller) {
+        let l = label(&parse_cell_rows(&String::from_utf8_lossy(csv)), self.discarded_s, self.status, &labeller.thresholds);
+        self.region_grains = l.region_grains;
+        self.confidence_grains = l.confidence_grains;
+        self.report_grains = l.report_grains;
+        self.region_spring = l.region_spring;
+        self.confidence_spring = l.confidence_spring;
+        self.report_spring = l.report_spring;
+        self.key.label = LabelKey { signal_sha256: signal_digest(csv), classifier: labeller.id() };
+        self.label_hash = self.key.label.hash();
+    }
 }
 
 /// What the overlap guard saw when it stopped a cell (`slipmap_engine::Overload`).
@@ -99,7 +162,7 @@ impl CellRecord {
 }
 
 /// Run one cell to its record (and its signal CSV, written first).
-pub fn run_cell(cell: &Cell, sweep: &str, store: &Store, packings: &Packings) -> Result<CellRecord> {
+pub fn run_cell(cell: &Cell, sweep: &str, store: &Store, packings: &Packings, labeller: &Labeller) -> Result<CellRecord> {
     let t0 = Instant::now();
     let plan = Plan::new(&cell.scene, None).map_err(|e| Error::Engine(e.to_string()))?;
     let pf = &plan.preflight;
@@ -114,36 +177,23 @@ pub fn run_cell(cell: &Cell, sweep: &str, store: &Store, packings: &Packings) ->
         rule: SWEEP_HOLD,
         row_dt_s: pf.sample_every as f64 * pf.dt_s,
         cycle_s: cell.cycle_s,
-        stream: Streaming::new(Thresholds::default()),
+        stream: Streaming::new(stop_thresholds()),
         stopped: false,
     };
     let outcome = shear_engine(&plan, &mut engine, &mut Tee(&mut csv, &mut stop));
     drop(csv);
     let (status, error, sim_time, overlap) = match &outcome {
-        Ok(o) => ("ok", None, o.sim_time_s, o.max_overlap_d),
-        Err(e) => ("failed", Some(e.to_string()), engine.step as f64 * pf.dt_s, engine.max_overlap),
+        Ok(o) => (RunStatus::Ok, None, o.sim_time_s, o.max_overlap_d),
+        Err(e) => (RunStatus::Failed, Some(e.to_string()), engine.step as f64 * pf.dt_s, engine.max_overlap),
     };
     // Classify the stationary part of both forces from the written signal.
-    let (mut t, mut fg, mut fs_, mut y) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for v in read_cell_rows(&csv_tmp).reading(&csv_tmp)?.into_iter().filter(|v| v[0] > cell.discard_s) {
-        t.push(v[0]);
-        fg.push(v[1]);
-        fs_.push(v[3]);
-        y.push(v[5]);
-    }
-    let th = Thresholds::default();
-    let judge = |f: &[f64]| -> (Region, f64, serde_json::Value) {
-        if f.len() < slipmap_classify::MIN_SAMPLES || status != "ok" {
-            return (Region::Undetermined, 0.0, serde_json::Value::Null);
-        }
-        let sig = ShearSignal { t0: t[0], dt: (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64, values: f.to_vec() };
-        let r = classify(&sig, &th);
-        (r.region, r.confidence, serde_json::to_value(&r).unwrap_or_default())
-    };
-    let (rg, cg, jg) = judge(&fg);
-    let (rs, cs, js) = judge(&fs_);
+    let bytes = fs::read(&csv_tmp).reading(&csv_tmp)?;
+    let rows = parse_cell_rows(&String::from_utf8_lossy(&bytes));
+    let l = label(&rows, cell.discard_s, status, &labeller.thresholds);
+    let y: Vec<f64> = rows.iter().filter(|v| v[0] > cell.discard_s).map(|v| v[5]).collect();
     let d = cell.scene.cell.diameter_cm;
     fs::rename(&csv_tmp, store.cell_csv(&cell.hash)).map_err(|source| Error::Rename { path: store.cell_csv(&cell.hash), source })?;
+    let label_key = LabelKey { signal_sha256: signal_digest(&bytes), classifier: labeller.id() };
     Ok(CellRecord {
         hash: cell.hash.clone(),
         rules: CELL_RULES.into(),
@@ -152,12 +202,12 @@ pub fn run_cell(cell: &Cell, sweep: &str, store: &Store, packings: &Packings) ->
         kc: cell.kc,
         rate: cell.rate,
         seed: cell.seed,
-        status: status.into(),
+        status,
         error,
-        region_grains: rg,
-        confidence_grains: cg,
-        region_spring: rs,
-        confidence_spring: cs,
+        region_grains: l.region_grains,
+        confidence_grains: l.confidence_grains,
+        region_spring: l.region_spring,
+        confidence_spring: l.confidence_spring,
         planned_s: pf.shear_steps as f64 * pf.dt_s,
         sim_time_s: sim_time,
         discarded_s: cell.discard_s,
@@ -166,23 +216,28 @@ pub fn run_cell(cell: &Cell, sweep: &str, store: &Store, packings: &Packings) ->
         max_overlap_d: overlap,
         guard: outcome.as_ref().err().and_then(GuardStop::of),
         cover_drift_d: if y.len() > 1 { (y[y.len() - 1] - y[0]) / d } else { 0.0 },
-        report_grains: jg,
-        report_spring: js,
+        report_grains: l.report_grains,
+        report_spring: l.report_spring,
         scene: cell.scene.to_toml(),
+        label_hash: label_key.hash(),
+        key: CellKey { simulation: cell.key.clone(), label: label_key },
     })
 }
 
 /// The rows of a cell's signal CSV (t_s, f_res_dyn, f_y_dyn, f_spring_dyn, x, y, vx); rows that are
 /// not seven numbers are skipped.
 pub fn read_cell_rows(path: &Path) -> std::io::Result<Vec<[f64; 7]>> {
-    let text = fs::read_to_string(path)?;
-    Ok(text
-        .lines()
+    Ok(parse_cell_rows(&fs::read_to_string(path)?))
+}
+
+/// The rows of a cell's signal CSV text (see [`read_cell_rows`]).
+pub fn parse_cell_rows(text: &str) -> Vec<[f64; 7]> {
+    text.lines()
         .skip(1)
         .filter_map(|line| {
             let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
             v.try_into().ok()
         })
-        .collect())
+        .collect()
 }
 

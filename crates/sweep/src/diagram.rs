@@ -10,6 +10,8 @@ use slipmap_engine::Stiffness;
 
 use crate::cell::{kc_serde, CellRecord};
 use crate::error::{Error, IoPath, Result};
+use crate::key::{ClassifierId, Labeller};
+use crate::cell::RunStatus;
 use crate::sweep_plan::{SignalChoice, SweepPlan, CELL_RULES};
 
 /// `diagram.json`: the machine-readable diagram. Holds no wall times, so it is identical byte for
@@ -23,6 +25,8 @@ pub struct Diagram {
     pub signal: SignalChoice,
     pub engine_version: String,
     pub cell_rules: String,
+    /// The classifier that labelled every cell: its version and the digest of its thresholds.
+    pub classifier: ClassifierId,
     pub cells: Vec<DiagramCell>,
 }
 
@@ -38,7 +42,7 @@ pub struct DiagramCell {
     pub region_spring: Region,
     pub confidence_grains: f64,
     pub confidence_spring: f64,
-    pub status: String,
+    pub status: RunStatus,
     pub sim_time_s: f64,
     pub discarded_s: f64,
     pub stopped_early: bool,
@@ -52,14 +56,17 @@ pub struct DiagramHead {
     pub title: String,
     pub fidelity: String,
     pub signal: SignalChoice,
+    pub classifier: ClassifierId,
 }
 
-pub fn diagram(plan: &SweepPlan, records: &[CellRecord]) -> Diagram {
+/// The diagram of a sweep's `records`, labelled by `labeller`.
+pub fn diagram(plan: &SweepPlan, records: &[CellRecord], labeller: &Labeller) -> Diagram {
     let head = DiagramHead {
         sweep: plan.file.name.clone(),
         title: plan.file.title.clone(),
         fidelity: plan.fidelity_name.clone(),
         signal: plan.signal,
+        classifier: labeller.id(),
     };
     let order: Vec<String> = plan.cells.iter().map(|c| c.hash.clone()).collect();
     diagram_from(head, &order, records)
@@ -83,7 +90,7 @@ pub fn diagram_from(head: DiagramHead, order: &[String], records: &[CellRecord])
                 region_spring: r.region_spring,
                 confidence_grains: r.confidence_grains,
                 confidence_spring: r.confidence_spring,
-                status: r.status.clone(),
+                status: r.status,
                 sim_time_s: r.sim_time_s,
                 discarded_s: r.discarded_s,
                 stopped_early: r.stopped_early,
@@ -99,6 +106,7 @@ pub fn diagram_from(head: DiagramHead, order: &[String], records: &[CellRecord])
         signal: head.signal,
         engine_version: slipmap_engine::ENGINE_VERSION.into(),
         cell_rules: CELL_RULES.into(),
+        classifier: head.classifier,
         cells,
     }
 }

@@ -4,13 +4,15 @@
 //! (K_c, rate, seed), each a resolved scene with its content hash. The [`runner`] simulates the
 //! cells not yet in the [`Store`] (the content-addressed output folder) in parallel, each stopping
 //! early once its streaming label has held ([`stopping`]); a cell's [`CellRecord`] carries the
-//! labels of both forces. The [`Diagram`] is the cells in canonical order, byte-identical whatever
+//! labels of both forces and its two [`key`]s: what the signal depends on (its hash names the
+//! cell) and what the labels depend on, so a classifier change relabels and never re-simulates.
+//! The [`Diagram`] is the cells in canonical order, byte-identical whatever
 //! the thread count or shard split. [`slurm`] writes the array and merge jobs; [`lock`] keeps two
 //! processes out of one folder. Nothing here prints: progress goes through [`runner::Progress`],
 //! errors are typed ([`Error`]) and name the file, field, value and what is accepted.
 //!
 //! ```no_run
-//! use slipmap_sweep::{diagram, lock, runner, GridOverride, Store, SweepFile, SweepPlan, BUILTIN};
+//! use slipmap_sweep::{diagram, lock, runner, GridOverride, Labeller, Store, SweepFile, SweepPlan, BUILTIN};
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! // Plan: the built-in figure 1 sweep at quick fidelity, on two K_c values only.
@@ -23,12 +25,14 @@
 //! let store = Store::new("results/fig1-small");
 //! let _lock = lock::lock_folder(&store.dir)?;
 //!
-//! // Cells (early stopping inside), two threads, no progress shown; a rerun simulates nothing.
+//! // Cells (early stopping inside), two threads, the default classifier, no progress shown. A
+//! // rerun simulates nothing; after a classifier change it only relabels the stored signals.
 //! let cells: Vec<_> = plan.cells.iter().collect();
-//! let records = runner::run_cells(&plan, &cells, &store, 2, &())?;
+//! let labeller = Labeller::default();
+//! let run = runner::run_cells(&plan, &cells, &store, 2, &labeller, &())?;
 //!
 //! // Diagram: diagram.json beside the cells.
-//! let d = diagram::diagram(&plan, &records);
+//! let d = diagram::diagram(&plan, &run.records, &labeller);
 //! diagram::write_diagram(&store.dir, &d)?;
 //!
 //! // Slurm: the same sweep as an 8-task array job and its merge.
@@ -49,6 +53,7 @@ pub mod atomic;
 pub mod cell;
 pub mod diagram;
 pub mod error;
+pub mod key;
 pub mod lock;
 pub mod runner;
 pub mod slurm;
@@ -56,9 +61,10 @@ pub mod stopping;
 pub mod store;
 pub mod sweep_plan;
 
-pub use cell::{CellRecord, GuardStop};
+pub use cell::{CellRecord, GuardStop, RunStatus};
 pub use diagram::{Diagram, DiagramCell, DiagramHead};
 pub use error::{Error, Result};
+pub use key::{CellKey, ClassifierId, LabelKey, Labeller, SimulationKey};
 pub use stopping::{HoldRule, SWEEP_HOLD};
-pub use store::{PlanFile, Store};
+pub use store::{relabel, PlanFile, Store};
 pub use sweep_plan::{Cell, Fidelity, GridOverride, SignalChoice, SweepError, SweepFile, SweepPlan, BUILTIN};

@@ -7,6 +7,7 @@ use rayon::prelude::*;
 
 use crate::cell::{run_cell, CellRecord};
 use crate::error::{Error, Result};
+use crate::key::Labeller;
 use crate::store::{Packings, Store};
 use crate::sweep_plan::{Cell, SweepPlan};
 
@@ -25,12 +26,31 @@ pub trait Progress: Sync {
 /// Tells nothing.
 impl Progress for () {}
 
-/// Run the given cells of `plan` into `store` with `jobs` threads; finished cells are skipped.
-/// Returns the records of all given cells (old and new), in the order given.
-pub fn run_cells(plan: &SweepPlan, cells: &[&Cell], store: &Store, jobs: usize, progress: &dyn Progress) -> Result<Vec<CellRecord>> {
+/// What a run of cells did.
+#[derive(Debug)]
+pub struct CellsRun {
+    /// The records of all given cells (old and new), in the order given, labelled by the labeller.
+    pub records: Vec<CellRecord>,
+    /// Cells simulated (not in the store under their simulation key).
+    pub simulated: usize,
+    /// Stored cells relabelled from their signal (labelled by another classifier).
+    pub relabelled: usize,
+}
+
+/// Run the given cells of `plan` into `store` with `jobs` threads, labelled by `labeller`. A
+/// finished cell is not simulated again; one labelled by another classifier is relabelled from its
+/// stored signal.
+pub fn run_cells(plan: &SweepPlan, cells: &[&Cell], store: &Store, jobs: usize, labeller: &Labeller, progress: &dyn Progress) -> Result<CellsRun> {
     store.claim(plan)?;
     store.remove_leftovers();
-    let mut todo: Vec<&Cell> = cells.iter().copied().filter(|c| store.load_cell(&c.hash).is_none()).collect();
+    let (mut todo, mut stored) = (Vec::new(), Vec::new());
+    for &c in cells {
+        match store.load_cell(&c.hash) {
+            Some(rec) => stored.push(rec),
+            None => todo.push(c),
+        }
+    }
+    let simulated = todo.len();
     // Longest cells first, one cell per task: the last cells to finish are short ones, so both
     // threads stay busy to the end. The order of work never reaches the results.
     let cost = |c: &Cell| slipmap_engine::preflight(&c.scene, None).estimated_wall_s;
@@ -44,7 +64,7 @@ pub fn run_cells(plan: &SweepPlan, cells: &[&Cell], store: &Store, jobs: usize, 
             .with_max_len(1)
             .map(|cell| {
                 progress.started(running.fetch_add(1, Ordering::SeqCst) + 1);
-                let rec = run_cell(cell, &plan.file.name, store, &packings).map_err(|e| Error::Cell {
+                let rec = run_cell(cell, &plan.file.name, store, &packings, labeller).map_err(|e| Error::Cell {
                     kc: cell.kc.to_string(),
                     rate: cell.rate,
                     seed: cell.seed,
@@ -60,6 +80,13 @@ pub fn run_cells(plan: &SweepPlan, cells: &[&Cell], store: &Store, jobs: usize, 
     for r in results {
         r?;
     }
-    cells.iter().map(|c| store.load_cell(&c.hash).ok_or_else(|| Error::MissingAfterRun(c.hash.clone()))).collect()
+    // Stored cells of another classifier: relabelled from their signals, in parallel too.
+    let relabelled: Vec<Result<bool>> = pool.install(|| stored.par_iter_mut().map(|rec| store.update_labels(rec, labeller, false)).collect());
+    let mut n_relabelled = 0;
+    for r in relabelled {
+        n_relabelled += usize::from(r?);
+    }
+    let records = cells.iter().map(|c| store.load_cell(&c.hash).ok_or_else(|| Error::MissingAfterRun(c.hash.clone()))).collect::<Result<_>>()?;
+    Ok(CellsRun { records, simulated, relabelled: n_relabelled })
 }
 

@@ -1,15 +1,18 @@
 //! Early stopping: a cell stops once its streaming label has held long enough.
 
-use serde::Serialize;
-use slipmap_classify::{Region, Streaming};
+use serde::{Deserialize, Serialize};
+use slipmap_classify::{Region, Streaming, Thresholds};
 use slipmap_engine::{Flow, Sample, Sink};
+
+use crate::key::{ClassifierId, StopKey};
+use crate::sweep_plan::SignalChoice;
 
 /// When a cell may stop early: once the streaming label r has *held* — sure (confidence ≥ 0.8) and
 /// unchanged over at least two evaluations — for `cycles[r]` expected stick-slip cycles. A region
 /// whose labels the study found unreliable at any hold has `None`: a cell showing it runs its
 /// planned length. The numbers come from `slipmap stopping` (results/stopping/, README "How long
 /// must a run be"): calibrated on odd seeds, scored on even ones.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HoldRule {
     /// Hold needed per region, I…V, in expected cycles (`Cell::cycle_s`).
     pub cycles: [Option<f64>; 5],
@@ -34,6 +37,21 @@ impl HoldRule {
 /// a cycle); I–IV flip too often (at least 15 % of their stops wrong at the best hold tried), so cells
 /// showing them run their planned length.
 pub const SWEEP_HOLD: HoldRule = HoldRule { cycles: [None, None, None, None, Some(0.5)] };
+
+/// The force the early stop watches: the grains' force (`Sample::f_res_dyn`, see [`EarlyStop`]).
+pub const WATCHED: SignalChoice = SignalChoice::Grains;
+
+/// The thresholds of the streaming classifier the hold rule was calibrated with (`slipmap
+/// stopping` used the defaults). Part of the stop rule, so of the simulation key: a labeller given
+/// other thresholds relabels cells without changing where they stopped.
+pub fn stop_thresholds() -> Thresholds {
+    Thresholds::default()
+}
+
+/// The sweeps' stop rule with everything it depends on.
+pub fn stop_key() -> StopKey {
+    StopKey { hold: SWEEP_HOLD, watched: WATCHED, streaming: ClassifierId::of(&stop_thresholds()) }
+}
 
 /// Feeds the classified signal to the streaming classifier after the discarded start, and stops
 /// the run once its label has held as long as [`SWEEP_HOLD`] asks.

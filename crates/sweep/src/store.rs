@@ -10,7 +10,9 @@ use std::sync::{Arc, Mutex, OnceLock};
 use slipmap_engine::{packing_key, prepare, Packing, Plan};
 
 use crate::cell::CellRecord;
+use crate::diagram::{diagram_from, write_diagram, Diagram, DiagramHead};
 use crate::error::{Error, IoPath, Result};
+use crate::key::Labeller;
 use serde::{Deserialize, Serialize};
 
 use crate::sweep_plan::{Fidelity, SignalChoice, SweepPlan, CELL_RULES};
@@ -38,12 +40,34 @@ impl Store {
         self.dir.join("packings")
     }
 
-    /// Read a finished cell; None when absent, partial, corrupt or from other rules.
+    /// Read a finished cell; None when absent, partial, corrupt or simulated under another key
+    /// (its labels may be from another classifier: see [`Store::update_labels`]).
     pub fn load_cell(&self, hash: &str) -> Option<CellRecord> {
-        let bytes = fs::read(self.cell_json(hash)).ok()?;
-        let r: CellRecord = serde_json::from_slice(&bytes).ok()?;
-        (r.hash == hash && r.rules == CELL_RULES && r.engine_version == slipmap_engine::ENGINE_VERSION && self.cell_csv(hash).is_file())
-            .then_some(r)
+        let r = self.read_cell(hash)?;
+        (r.hash == hash
+            && r.key.simulation.hash() == hash
+            && r.rules == CELL_RULES
+            && r.engine_version == slipmap_engine::ENGINE_VERSION
+            && self.cell_csv(hash).is_file())
+        .then_some(r)
+    }
+
+    /// A cell record as stored, whatever its keys; None when absent or unreadable.
+    fn read_cell(&self, hash: &str) -> Option<CellRecord> {
+        serde_json::from_slice(&fs::read(self.cell_json(hash)).ok()?).ok()
+    }
+
+    /// Relabel `rec` from its stored signal with `labeller` and store it, unless its labels
+    /// already are `labeller`'s (or `force`). Returns whether it relabelled.
+    pub fn update_labels(&self, rec: &mut CellRecord, labeller: &Labeller, force: bool) -> Result<bool> {
+        if !force && rec.key.label.classifier == labeller.id() {
+            return Ok(false);
+        }
+        let csv = self.cell_csv(&rec.hash);
+        let bytes = fs::read(&csv).reading(&csv)?;
+        rec.relabel(&bytes, labeller);
+        crate::atomic::write_json(&self.cell_json(&rec.hash), rec, "a cell record")?;
+        Ok(true)
     }
 
     /// Check (or claim) the output folder for this sweep: a folder holding another sweep is refused.
@@ -153,4 +177,48 @@ impl PlanFile {
         let bytes = fs::read(&p).reading(&p)?;
         serde_json::from_slice(&bytes).map_err(|source| Error::NotJson { path: p, what: "a sweep's plan.json", source })
     }
+}
+
+/// What [`relabel`] did.
+pub struct Relabelled {
+    /// Cells relabelled (every cell record in `cells/` with its signal).
+    pub cells: usize,
+    /// The rewritten diagram (absent for a shard's folder, which has none).
+    pub diagram: Option<Diagram>,
+}
+
+/// Reclassify every stored signal of `store` with `labeller`, rewrite the cell records and, for a
+/// whole sweep (plan.json without a shard), `diagram.json`. Simulates nothing.
+pub fn relabel(store: &Store, labeller: &Labeller) -> Result<Relabelled> {
+    let plan = PlanFile::read(store)?;
+    let dir = store.cells();
+    let mut hashes: Vec<String> = fs::read_dir(&dir)
+        .reading(&dir)?
+        .flatten()
+        .filter_map(|e| e.file_name().to_str()?.strip_suffix(".json").map(String::from))
+        .collect();
+    hashes.sort();
+    let mut records = Vec::new();
+    for h in &hashes {
+        let Some(mut rec) = store.read_cell(h) else { continue };
+        if !store.cell_csv(h).is_file() {
+            continue;
+        }
+        store.update_labels(&mut rec, labeller, true)?;
+        records.push(rec);
+    }
+    let diagram = match plan.shard {
+        Some(_) => None,
+        None => {
+            let current: Vec<CellRecord> = plan.all_cells.iter().filter_map(|h| store.load_cell(h)).collect();
+            if current.len() < plan.all_cells.len() {
+                return Err(Error::Incomplete { dir: store.dir.clone(), missing: plan.all_cells.len() - current.len(), cells: plan.all_cells.len() });
+            }
+            let head = DiagramHead { sweep: plan.sweep, title: plan.title, fidelity: plan.fidelity, signal: plan.signal, classifier: labeller.id() };
+            let d = diagram_from(head, &plan.all_cells, &current);
+            write_diagram(&store.dir, &d)?;
+            Some(d)
+        }
+    };
+    Ok(Relabelled { cells: records.len(), diagram })
 }

@@ -2,18 +2,20 @@
 //!
 //! A sweep file names a base scene (a scene file's contents under `[scene]`), a grid of K_c and
 //! shear rates, which signal the figures classify, and two fidelity levels. Every cell is one
-//! resolved scene; its identity is a content hash of that scene, the seed, the engine version and
-//! the cell rules, so a finished cell is never recomputed and a changed one always is.
+//! resolved scene; its identity is the hash of its [`SimulationKey`] (the scene with its seed, the
+//! engine version, the run-length rule and the stop rule), so a finished cell is never recomputed
+//! and a changed one always is; a changed classifier only relabels it (crate::key).
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 use slipmap_engine::{Scene, Stiffness, ENGINE_VERSION};
 
-/// Version of the cell rules (run length, discard, early stop, classification): part of every
-/// cell hash, bumped whenever a rule changes what a cell computes.
+use crate::key::{RunLengthKey, SimulationKey};
+
+/// Version of the run-length rule (duration, ramp, discard, expected cycle): part of every
+/// simulation key, bumped whenever the rule changes what a cell simulates.
 pub const CELL_RULES: &str = "cells/2";
 
 /// Force drop of one stick-slip cycle measured in LAMMPS (PHYSICS.md §5), for the run length.
@@ -100,6 +102,9 @@ pub struct Cell {
     /// Expected cycle time (s) by the rule below.
     pub cycle_s: f64,
     pub early_stop: bool,
+    /// Everything the cell's simulated signal depends on.
+    pub key: SimulationKey,
+    /// `key.hash()`: the cell's name in the store.
     pub hash: String,
 }
 
@@ -183,12 +188,8 @@ impl SweepPlan {
                 .grid
                 .kc_g_s2
                 .iter()
-                .map(|v| match v {
-                    toml::Value::Float(x) => Ok(if x.is_infinite() && *x > 0.0 { Stiffness::Infinite } else { Stiffness::Finite(*x) }),
-                    toml::Value::Integer(i) => Ok(Stiffness::Finite(*i as f64)),
-                    toml::Value::String(s) => s.parse::<Stiffness>().map_err(|e| err(format!("grid.kc_g_s2: {e}"))),
-                    other => Err(err(format!("grid.kc_g_s2 = {other}: expected a number > 0 or \"inf\""))),
-                })
+                // The scene's own reading of a stiffness (a number, or "inf"), so the two agree.
+                .map(|v| Stiffness::deserialize(v.clone()).map_err(|e| err(format!("grid.kc_g_s2 = {v}: {e}"))))
                 .collect::<Result<_, _>>()?,
         };
         let rates = ov.rates.clone().unwrap_or_else(|| file.grid.rate_d_s.clone());
@@ -239,8 +240,14 @@ impl SweepPlan {
                     if let Err(r) = slipmap_engine::Plan::new(&scene, None) {
                         return Err(err(format!("cell K_c = {kc}, rate = {rate}: {r}")));
                     }
-                    let hash = cell_hash(&scene);
-                    cells.push(Cell { kc, rate, seed, scene, discard_s: discard, cycle_s: cycle, early_stop: fid.early_stop, hash });
+                    let key = SimulationKey {
+                        scene: scene.to_toml(),
+                        engine_version: ENGINE_VERSION.into(),
+                        run_length: RunLengthKey { rule: CELL_RULES.into(), discard_s: discard, cycle_s: cycle },
+                        stop: fid.early_stop.then(crate::stopping::stop_key),
+                    };
+                    let hash = key.hash();
+                    cells.push(Cell { kc, rate, seed, scene, discard_s: discard, cycle_s: cycle, early_stop: fid.early_stop, key, hash });
                 }
             }
         }
@@ -259,16 +266,6 @@ pub fn kc_order(k: Stiffness) -> f64 {
         Stiffness::Finite(x) => x,
         Stiffness::Infinite => f64::INFINITY,
     }
-}
-
-/// Content hash of a cell: resolved scene (seed inside), engine version, cell rules, classifier.
-pub fn cell_hash(scene: &Scene) -> String {
-    let mut h = Sha256::new();
-    h.update(ENGINE_VERSION.as_bytes());
-    h.update(CELL_RULES.as_bytes());
-    h.update(slipmap_classify::SCHEMA.as_bytes());
-    h.update(scene.to_toml().as_bytes());
-    h.finalize().iter().take(16).map(|b| format!("{b:02x}")).collect()
 }
 
 /// Parse `K/N` (K from 0 to N−1).

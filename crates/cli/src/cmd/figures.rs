@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::Args;
 use slipmap_classify::Region;
-use slipmap_sweep::{diagram, runner, CellRecord, PlanFile, Store};
+use slipmap_sweep::{diagram, runner, CellRecord, Labeller, PlanFile, Store};
 
 use crate::cmd::sweep::{kd_of, load_plan, GridArgs};
 use crate::Failure;
@@ -44,9 +44,10 @@ pub fn figures(a: FiguresArgs) -> Result<(), Failure> {
         let _fig_lock = crate::lock_folder(&dir)?;
         let store = Store::new(dir.clone());
         let cells: Vec<_> = plan.cells.iter().collect();
-        let records = runner::run_cells(&plan, &cells, &store, a.jobs, &crate::progress::CellBar::new(a.quiet))?;
+        let labeller = Labeller::default();
+        let records = runner::run_cells(&plan, &cells, &store, a.jobs, &labeller, &crate::progress::CellBar::new(a.quiet))?.records;
         PlanFile::of(&plan, None).write(&store)?;
-        let d = diagram::diagram(&plan, &records);
+        let d = diagram::diagram(&plan, &records, &labeller);
         diagram::write_diagram(&dir, &d)?;
         slipmap_plot::diagram::plot_diagram(&d, &dir.join(fig), Some(kd_of(&plan)))?;
         timing.push((fig, t_fig.elapsed().as_secs_f64()));

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::anyhow;
 use clap::Args;
-use slipmap_sweep::{diagram, CellRecord, DiagramHead, PlanFile, Store};
+use slipmap_sweep::{diagram, CellRecord, DiagramHead, Labeller, PlanFile, Store};
 
 use crate::cmd::sweep::{kd_of, load_plan, GridArgs};
 use crate::{input_error, Failure};
@@ -43,6 +43,8 @@ pub fn merge(a: MergeArgs) -> Result<(), Failure> {
 }
 
 fn merge_into(a: &MergeArgs) -> Result<(), Failure> {
+    // Cells a shard labelled with another classifier are relabelled here, from their signals.
+    let labeller = Labeller::default();
     // The cell list: from the sweep file when given, else from the shards' plan.json (all equal).
     let (head, order, kd) = match &a.sweep {
         Some(sw) => {
@@ -53,6 +55,7 @@ fn merge_into(a: &MergeArgs) -> Result<(), Failure> {
                 title: plan.file.title.clone(),
                 fidelity: plan.fidelity_name.clone(),
                 signal: plan.signal,
+                classifier: labeller.id(),
             };
             (head, order, Some(kd_of(&plan)))
         }
@@ -70,7 +73,7 @@ fn merge_into(a: &MergeArgs) -> Result<(), Failure> {
                 }
             }
             let p = found.ok_or_else(|| input_error(anyhow!("no shard folders given")))?;
-            let head = DiagramHead { sweep: p.sweep, title: p.title, fidelity: p.fidelity, signal: p.signal };
+            let head = DiagramHead { sweep: p.sweep, title: p.title, fidelity: p.fidelity, signal: p.signal, classifier: labeller.id() };
             (head, p.all_cells, None)
         }
     };
@@ -101,7 +104,9 @@ fn merge_into(a: &MergeArgs) -> Result<(), Failure> {
             fs::copy(sl.cell_csv(h), store.cell_csv(h))?;
             fs::copy(sl.cell_json(h), store.cell_json(h))?;
         }
-        records.push(store.load_cell(h).ok_or_else(|| anyhow!("{}: cell {h} unreadable after copying", store.dir.display()))?);
+        let mut rec = store.load_cell(h).ok_or_else(|| anyhow!("{}: cell {h} unreadable after copying", store.dir.display()))?;
+        store.update_labels(&mut rec, &labeller, false)?;
+        records.push(rec);
     }
     let name = head.sweep.clone();
     let d = diagram::diagram_from(head, &order, &records);

@@ -9,6 +9,7 @@ pub mod merge;
 pub mod plot;
 pub mod preflight;
 pub mod preset;
+pub mod relabel;
 pub mod run;
 pub mod slurm;
 pub mod stats;

@@ -63,10 +63,20 @@ pub fn warn_cost(what: &str, estimated_wall_s: f64) {
 /// What `run` writes into its folder; a rerun removes them all first.
 const RUN_PRODUCTS: [&str; 6] = ["signal.csv", "signal.csv.partial", "run.json", "frames.xyz", "contacts.dump", "snapshot.png"];
 
+/// How a run's shear ended, as run.json says it.
+#[derive(Clone, Copy, Serialize)]
+#[serde(rename_all = "lowercase")]
+enum ShearStatus {
+    /// The planned steps all ran.
+    Complete,
+    /// The guard stopped it (`error` says why); the signal so far is left as signal.csv.partial.
+    Failed,
+}
+
 /// `run.json`: everything needed to know what made `signal.csv`.
 #[derive(Serialize)]
 struct RunRecord<'a> {
-    status: &'a str,
+    status: ShearStatus,
     /// Who made this and how (as LAMMPS' log): command line, start time, version, commit, CPU.
     provenance: &'a crate::provenance::Provenance,
     error: Option<String>,
@@ -185,8 +195,8 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     drop(csv);
 
     let (steps, builds, ov, status, error) = match &result {
-        Ok(o) => (o.steps, o.neighbor_builds, o.max_overlap_d, "complete", None),
-        Err(e) => (engine.step, 0, engine.max_overlap, "failed", Some(e.to_string())),
+        Ok(o) => (o.steps, o.neighbor_builds, o.max_overlap_d, ShearStatus::Complete, None),
+        Err(e) => (engine.step, 0, engine.max_overlap, ShearStatus::Failed, Some(e.to_string())),
     };
     let record = RunRecord {
         status,

@@ -6,9 +6,8 @@ use std::time::Instant;
 
 use anyhow::anyhow;
 use clap::Args;
-use slipmap_engine::Stiffness;
 use slipmap_sweep::sweep_plan::parse_shard;
-use slipmap_sweep::{diagram, runner, GridOverride, PlanFile, SignalChoice, Store, SweepFile, SweepPlan, BUILTIN};
+use slipmap_sweep::{diagram, runner, GridOverride, Labeller, PlanFile, SignalChoice, Store, SweepFile, SweepPlan, BUILTIN};
 
 use crate::{input_error, Failure};
 
@@ -36,9 +35,7 @@ impl GridArgs {
         let kc = match &self.kc {
             None => None,
             Some(v) => Some(
-                v.iter()
-                    .map(|s| s.parse::<Stiffness>().map_err(|e| input_error(anyhow!("--kc {s}: {e}"))))
-                    .collect::<Result<Vec<_>, _>>()?,
+                v.iter().map(|s| crate::scene_args::parse_kc(s)).collect::<Result<Vec<_>, _>>()?,
             ),
         };
         let signal = match self.signal.as_deref() {
@@ -119,10 +116,12 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     let _lock = crate::lock_folder(&a.out)?;
     let t = Instant::now();
     store.claim(&plan).map_err(input_error)?;
-    let records = runner::run_cells(&plan, &cells, &store, a.jobs, &crate::progress::CellBar::new(a.quiet))?;
+    let labeller = Labeller::default();
+    let run = runner::run_cells(&plan, &cells, &store, a.jobs, &labeller, &crate::progress::CellBar::new(a.quiet))?;
+    let records = run.records;
     PlanFile::of(&plan, shard).write(&store)?;
     if shard.is_none() {
-        let d = diagram::diagram(&plan, &records);
+        let d = diagram::diagram(&plan, &records, &labeller);
         diagram::write_diagram(&a.out, &d)?;
         if a.plot {
             slipmap_plot::diagram::plot_diagram(&d, &a.out.join(&plan.file.name), Some(kd_of(&plan)))?;
@@ -131,6 +130,9 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     if !a.quiet {
         let planned: f64 = records.iter().map(|r| r.planned_s).sum();
         let simulated: f64 = records.iter().map(|r| r.sim_time_s).sum();
+        if run.relabelled > 0 {
+            eprintln!("{}: {} stored cell(s) relabelled by the current classifier", plan.file.name, run.relabelled);
+        }
         eprintln!(
             "{}: {} cells in {:.1} s wall; {:.0} s simulated of {:.0} s planned ({:.0} % saved by early stopping)",
             plan.file.name,
