@@ -59,15 +59,22 @@ pub struct DiagramHead {
     pub classifier: ClassifierId,
 }
 
+impl DiagramHead {
+    /// What the diagram of `plan`, labelled by `labeller`, says besides its cells.
+    pub fn of(plan: &SweepPlan, labeller: &Labeller) -> DiagramHead {
+        DiagramHead {
+            sweep: plan.file.name.clone(),
+            title: plan.file.title.clone(),
+            fidelity: plan.fidelity_name.clone(),
+            signal: plan.signal,
+            classifier: labeller.id(),
+        }
+    }
+}
+
 /// The diagram of a sweep's `records`, labelled by `labeller`.
 pub fn diagram(plan: &SweepPlan, records: &[CellRecord], labeller: &Labeller) -> Diagram {
-    let head = DiagramHead {
-        sweep: plan.file.name.clone(),
-        title: plan.file.title.clone(),
-        fidelity: plan.fidelity_name.clone(),
-        signal: plan.signal,
-        classifier: labeller.id(),
-    };
+    let head = DiagramHead::of(plan, labeller);
     let order: Vec<String> = plan.cells.iter().map(|c| c.hash.clone()).collect();
     diagram_from(head, &order, records)
 }

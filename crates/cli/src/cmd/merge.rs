@@ -50,14 +50,7 @@ fn merge_into(a: &MergeArgs) -> Result<(), Failure> {
         Some(sw) => {
             let plan = load_plan(sw, &a.grid)?;
             let order: Vec<String> = plan.cells.iter().map(|c| c.hash.clone()).collect();
-            let head = DiagramHead {
-                sweep: plan.file.name.clone(),
-                title: plan.file.title.clone(),
-                fidelity: plan.fidelity_name.clone(),
-                signal: plan.signal,
-                classifier: labeller.id(),
-            };
-            (head, order, Some(kd_of(&plan)))
+            (DiagramHead::of(&plan, &labeller), order, Some(kd_of(&plan)))
         }
         None => {
             let mut found: Option<PlanFile> = None;
