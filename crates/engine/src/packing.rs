@@ -8,8 +8,10 @@
 //!    `dense`: frictionless so far; `loose`: with the scene's μ.
 //! 3. Switch the scene's μ on (history starts from zero) and relax `relax_s`.
 //! 4. Without blades: place the cover row 1 d above the highest grain centre. With blades the cover
-//!    and its blades were there from step 1 (the lattice leaves room for the blades) and fell with
-//!    the grains. The cover settles `cover_settle_s`, held in x.
+//!    and its blades were there from step 1 (the lattice leaves room for the blades) and were
+//!    lowered with the grains during step 2's damped settling: never faster than the grains among
+//!    the blades, nor than 1 d/s (so the cover does not land on the bed but comes to rest with it).
+//!    The cover settles `cover_settle_s`, held in x.
 //!
 //! A packing depends only on the scene without its drive and run length: [`packing_key`] is that
 //! content hash, so runs that differ only in K_c or V reuse one packing.
@@ -178,7 +180,16 @@ pub fn prepare(plan: &Plan) -> Result<Packing, RunError> {
 
     engine.viscous = p.viscous_g_s;
     engine.viscous_cover = p.viscous_g_s * cover_disks(scene) as f64;
+    // With blades the cover falls with the grains. Left free, it is 200 grains' weight pressing
+    // on the settling column (its terminal speed under this damping is 3x the grains') and the
+    // column lands at ~0.65 cm/s, the blade tips digging 0.12 d into the grains below them.
+    // Instead it is lowered with the bed, as a hand would: it never descends faster than the
+    // grains among its blades, or than 1 d/s once they are still, so it comes to rest with them
+    // and meets the settled bed at a creep; its weight then presses quasi-statically (the
+    // paper law is overdamped: no overshoot).
+    engine.cover_lowering_cm_s = if scene.cover.blades { d } else { 0.0 };
     stage(&mut engine, &settle, p.settle_s)?;
+    engine.cover_lowering_cm_s = 0.0;
     engine.viscous = 0.0;
     engine.viscous_cover = 0.0;
     stage(&mut engine, &settle, p.relax_s)?;

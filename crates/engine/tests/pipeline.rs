@@ -68,6 +68,31 @@ fn packings_settle_without_large_overlaps_for_every_protocol_and_cover() {
 }
 
 #[test]
+fn blade_packing_starts_clear() {
+    // The `paper` cell with blades (`slipmap run --preset paper --blades --steps 0`): no lattice
+    // site within (1 + 2·jitter) d of a cover or blade disk, and the cover lowered with the
+    // settling bed instead of landing on it (packing.rs), so the largest overlap of the whole
+    // preparation (run.json's `max_overlap_prepare_d`) stays that of a settled bed. It was
+    // 0.179 d, then 0.115 d with the sites cleared (the cover's landing).
+    let scene = Scene::preset("paper").unwrap().with_overrides(&["cover.blades=true".into()]).unwrap();
+    let plan = Plan::new(&scene, Some(0)).unwrap();
+    let p = prepare(&plan).unwrap();
+    eprintln!("blades: largest overlap in preparation {} d", p.max_overlap_d);
+    assert!(p.max_overlap_d <= 0.05, "largest overlap in preparation {} d", p.max_overlap_d);
+    let w = &p.world;
+    assert_eq!(w.n_mobile, 720);
+    // Where figures 3 and 4 start: the cover rests on the grains (they carry its weight, not the
+    // lowering) and its blades reach into the bed, grains flanking them above their tips.
+    let c = w.cover.as_ref().unwrap();
+    let weight = scene.cover.mass_g * scene.cell.gravity_cm_s2;
+    assert!((c.fy_grains / weight - 1.0).abs() < 0.05, "grains carry {} dyn of the cover's {weight} dyn", c.fy_grains);
+    let tip = c.y + c.offsets.iter().map(|o| o.1).fold(f64::INFINITY, f64::min);
+    let beside = (0..w.n_mobile).filter(|&i| w.y[i] > tip).count();
+    let blade_disks = scene.cover.blade_count * scene.cover.blade_disks;
+    assert!(beside >= 2 * blade_disks, "{beside} grains above the blade tips");
+}
+
+#[test]
 fn anchor_preset_matches_the_lammps_twin_number_for_number() {
     let s = Scene::preset("anchor").unwrap();
     assert_eq!(s.contact.law, LawKind::Hooke);
