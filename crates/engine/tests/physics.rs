@@ -444,6 +444,13 @@ fn every_instruction_set_gives_the_same_bytes() {
         }
     }
     eprintln!("compared {compared} vector builds with the baseline");
+    // Not vacuous: a CPU with AVX2 (with AVX-512) must have compared one (two) vector builds.
+    let expected = [Isa::Avx2, Isa::Avx512].iter().filter(|i| i.supported()).count();
+    assert_eq!(compared, expected, "vector builds compared");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        assert!(compared >= 1, "this CPU has AVX2: its vector build must be compared");
+    }
 }
 
 /// A hand-rolled velocity Verlet over the mobile disks around the engine's pair kernel, so a test
