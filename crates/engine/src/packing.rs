@@ -9,7 +9,7 @@
 //! 3. Switch the scene's μ on (history starts from zero) and relax `relax_s`.
 //! 4. Without blades: place the cover row 1 d above the highest grain centre. With blades the cover
 //!    and its blades were there from step 1 (the lattice leaves room for the blades) and were
-//!    lowered with the grains during step 2's damped settling: never faster than the grains among
+//!    lowered with the grains through the whole preparation: never faster than the grains among
 //!    the blades, nor than 1 d/s (so the cover does not land on the bed but comes to rest with it).
 //!    The cover settles `cover_settle_s`, held in x.
 //!
@@ -186,10 +186,11 @@ pub fn prepare(plan: &Plan) -> Result<Packing, RunError> {
     // Instead it is lowered with the bed, as a hand would: it never descends faster than the
     // grains among its blades, or than 1 d/s once they are still, so it comes to rest with them
     // and meets the settled bed at a creep; its weight then presses quasi-statically (the
-    // paper law is overdamped: no overshoot).
+    // paper law is overdamped: no overshoot). It stays so for the whole preparation (a short
+    // settling may end with the bed still falling); a cover at rest on the bed is not braked,
+    // so the grains carry its full weight at the end. The shear's engine has no brake.
     engine.cover_lowering_cm_s = if scene.cover.blades { d } else { 0.0 };
     stage(&mut engine, &settle, p.settle_s)?;
-    engine.cover_lowering_cm_s = 0.0;
     engine.viscous = 0.0;
     engine.viscous_cover = 0.0;
     stage(&mut engine, &settle, p.relax_s)?;

@@ -90,6 +90,10 @@ fn blade_packing_starts_clear() {
     let beside = (0..w.n_mobile).filter(|&i| w.y[i] > tip).count();
     let blade_disks = scene.cover.blade_count * scene.cover.blade_disks;
     assert!(beside >= 2 * blade_disks, "{beside} grains above the blade tips");
+    // The same cell without blades, for comparison (its preparation has no lowering).
+    let bare = prepare(&Plan::new(&Scene::preset("paper").unwrap(), Some(0)).unwrap()).unwrap();
+    eprintln!("no blades: largest overlap in preparation {} d", bare.max_overlap_d);
+    assert!(bare.max_overlap_d <= 0.05, "without blades {} d", bare.max_overlap_d);
 }
 
 #[test]
