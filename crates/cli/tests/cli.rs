@@ -258,6 +258,17 @@ fn help_shows_defaults_an_example_and_the_exit_codes() {
 }
 
 #[test]
+fn figures_refuses_an_unknown_preset_before_running_anything() {
+    let dir = tmp("figures-preset");
+    let out = dir.join("out");
+    let o = slipmap(&["figures", "--preset", "paper-bnd", "--out", out.to_str().unwrap(), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("--preset paper-bnd") && e.contains("paper-bond"), "{e}");
+    assert!(!out.join("fig1").join("cells").exists(), "a cell ran before the preset was checked");
+}
+
+#[test]
 fn preset_prints_the_commented_reference() {
     let o = slipmap(&["preset", "paper"]);
     assert!(o.status.success());

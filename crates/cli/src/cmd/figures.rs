@@ -9,7 +9,7 @@ use clap::Args;
 use slipmap_classify::Region;
 use slipmap_sweep::{diagram, runner, CellRecord, Labeller, PlanFile, Store};
 
-use crate::cmd::sweep::{kd_of, load_plan, GridArgs};
+use crate::cmd::sweep::{kd_of, load_plan_under, GridArgs};
 use crate::Failure;
 
 #[derive(Args, Debug)]
@@ -26,6 +26,10 @@ pub struct FiguresArgs {
     /// No progress bars and no summary line.
     #[arg(long)]
     pub quiet: bool,
+    /// Run every sweep under this built-in preset instead of its own (`paper`), e.g. `paper-bond`
+    /// for the paper's bond-to-weight ratio in the cohesive figures; the grid is unchanged.
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
 }
 
 /// The four built-in sweeps, then figures 1–5 and the claims table.
@@ -38,7 +42,7 @@ pub fn figures(a: FiguresArgs) -> Result<(), Failure> {
     let mut timing = Vec::new();
     for fig in ["fig1", "fig2", "fig3", "fig4"] {
         let t_fig = Instant::now();
-        let plan = load_plan(fig, &grid)?;
+        let plan = load_plan_under(fig, &grid, a.preset.as_deref())?;
         let dir = a.out.join(fig);
         // Also locked on its own: a `sweep fig1 --out results/fig1` must not run into it.
         let _fig_lock = crate::lock_folder(&dir)?;

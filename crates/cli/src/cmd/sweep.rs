@@ -75,7 +75,13 @@ pub struct SweepArgs {
 }
 
 pub fn load_plan(sweep: &str, grid: &GridArgs) -> Result<SweepPlan, Failure> {
-    let (file, origin) = match BUILTIN.iter().find(|(n, _)| *n == sweep) {
+    load_plan_under(sweep, grid, None)
+}
+
+/// `load_plan`, with the sweep's scene preset replaced by `preset` when given (`figures --preset`):
+/// the same grid and overrides under another reading of the paper's parameters (PHYSICS.md §4).
+pub fn load_plan_under(sweep: &str, grid: &GridArgs, preset: Option<&str>) -> Result<SweepPlan, Failure> {
+    let (mut file, origin) = match BUILTIN.iter().find(|(n, _)| *n == sweep) {
         Some((n, text)) if !Path::new(sweep).exists() => {
             (SweepFile::from_str(text, &format!("built-in sweep {n}")).map_err(input_error)?, format!("built-in sweep {n}"))
         }
@@ -88,6 +94,14 @@ pub fn load_plan(sweep: &str, grid: &GridArgs) -> Result<SweepPlan, Failure> {
         }
         _ => (SweepFile::from_path(Path::new(sweep)).map_err(input_error)?, sweep.to_string()),
     };
+    if let Some(name) = preset {
+        let names = slipmap_engine::scene::preset_names();
+        if !names.contains(&name) {
+            return Err(input_error(anyhow!("--preset {name}: not a built-in preset; built-in: {}", names.join(", "))));
+        }
+        file.scene.insert("preset".into(), toml::Value::String(name.into()));
+        file.title = format!("{} (preset {name})", file.title);
+    }
     SweepPlan::new(file, &origin, &grid.fidelity, &grid.overrides()?).map_err(input_error)
 }
 
