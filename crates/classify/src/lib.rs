@@ -27,6 +27,7 @@
 pub mod error;
 pub mod features;
 pub mod signal;
+pub mod stationarity;
 
 pub use error::SignalError;
 pub use signal::{read_signal, read_signal_text, Column, Loaded, ReadOptions, ShearSignal, TextFormat, UsedColumn, MAX_GRID};
@@ -137,6 +138,17 @@ pub struct Thresholds {
     pub steady_fluctuation: f64,
     /// … or the median main slip is smaller than this many times the raw signal's noise floor.
     pub steady_slip_to_noise: f64,
+    /// Ringdown (steady): the envelopes of the quarters decay, the last below this fraction of
+    /// the first ([`stationarity::is_ringdown`]).
+    pub ringdown_ratio: f64,
+    /// Start transient: a tenth of the record is off when its envelope differs from the last
+    /// half's by more than this factor …
+    pub stationary_envelope: f64,
+    /// … or its level by more than this many of the last half's envelopes …
+    pub stationary_level: f64,
+    /// … or (periodic last half) its correlation one period later is below this fraction of the
+    /// last half's.
+    pub stationary_correlation: f64,
     /// Fewer samples per cycle than this: under-sampled.
     pub min_samples_per_cycle: f64,
     /// Judgements need at least this many main slips, cycles and periods.
@@ -184,6 +196,10 @@ impl Default for Thresholds {
             bend_consistency: 0.6,
             steady_fluctuation: 0.02,
             steady_slip_to_noise: 6.0,
+            ringdown_ratio: 1.0 / 3.0,
+            stationary_envelope: 1.5,
+            stationary_level: 0.25,
+            stationary_correlation: 0.5,
             min_samples_per_cycle: 8.0,
             min_events: 8,
             min_cycles: 6,
@@ -281,6 +297,10 @@ pub struct Report {
     /// Coefficient of variation of the main drop sizes (reported, not used: with a constant
     /// loading rate irregular waiting times give irregular drops even when the shape is regular).
     pub drop_cv: Option<f64>,
+    /// The stationarity check: the ringdown's envelope ratio, and the start transient dropped
+    /// (every other feature is measured on what follows it; `samples` and `duration` are the whole
+    /// record's).
+    pub stationarity: stationarity::Stationarity,
     #[serde(skip)]
     pub detail: Detail,
 }
@@ -413,8 +433,60 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
     Measures { x, half, sigma, spread, main, secondary, periodicity, intervals, events_per_cycle, dists, folded, stages, fluctuation, slip_to_noise, drops }
 }
 
-/// Classify a uniformly sampled signal.
+/// Classify a uniformly sampled signal: the stationarity check first ([`stationarity`]): a
+/// ringdown is steady sliding, a start transient is dropped; then the analysis of what remains.
 pub fn classify(signal: &ShearSignal, th: &Thresholds) -> Report {
+    let n = signal.values.len();
+    let st = stationarity::assess(&signal.values, th);
+    if st.ringdown {
+        let mut r = analyse(signal, th);
+        // The confidence: the ringdown test again without the first, or the last, tenth.
+        let tenth = n / 10;
+        let again = [&signal.values[tenth..], &signal.values[..n - tenth]]
+            .iter()
+            .filter(|v| stationarity::assess(v, th).ringdown)
+            .count();
+        let u = Judgement::Undetermined;
+        (r.region, r.time, r.shape, r.curvature) = (Region::Steady, u, u, u);
+        r.confidence = (1 + again) as f64 / 3.0;
+        r.more_signal_needed = None;
+        r.finer_sampling_needed = None;
+        r.reason = format!(
+            "steady sliding: a ringdown, the fluctuation's envelope decays quarter by quarter to {:.2} of the first's (below {:.2})",
+            st.envelope_ratio.unwrap_or(f64::NAN),
+            th.ringdown_ratio
+        );
+        r.stationarity = st;
+        return r;
+    }
+    if st.dropped_samples == 0 {
+        let mut r = analyse(signal, th);
+        r.stationarity = st;
+        return r;
+    }
+    let a = st.dropped_samples;
+    let rest = ShearSignal { t0: signal.t0 + a as f64 * signal.dt, dt: signal.dt, values: signal.values[a..].to_vec() };
+    let mut r = analyse(&rest, th);
+    // Back on the whole record: how much longer it must be, the sample counts, the plot's indices.
+    r.more_signal_needed = r.more_signal_needed.map(|m| (a as f64 + m * (n - a) as f64) / n as f64);
+    r.samples = n;
+    r.duration = signal.duration();
+    let mut denoised = features::running_median(&signal.values[..a], r.filter_half_width);
+    denoised.append(&mut r.detail.denoised);
+    r.detail.denoised = denoised;
+    for e in r.detail.events.iter_mut().chain(r.detail.secondary.iter_mut()) {
+        (e.peak, e.trough) = (e.peak + a, e.trough + a);
+    }
+    for s in &mut r.detail.stages {
+        (s.start, s.end) = (s.start + a, s.end + a);
+    }
+    r.reason = format!("{} (after a start transient: the first {:.0} % dropped)", r.reason, 100.0 * a as f64 / n as f64);
+    r.stationarity = st;
+    r
+}
+
+/// The analysis of a stationary record.
+fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
     let raw = &signal.values;
     let n = raw.len();
     let sigma_raw = features::noise_floor(raw);
@@ -520,6 +592,7 @@ pub fn classify(signal: &ShearSignal, th: &Thresholds) -> Report {
         fluctuation: Compared::below(base.fluctuation, th.steady_fluctuation),
         slip_to_noise: Compared::below(base.slip_to_noise, th.steady_slip_to_noise),
         drop_cv: Compared::finite(features::cv(&base.drops)),
+        stationarity: stationarity::Stationarity { envelope_ratio: None, ringdown: false, dropped_samples: 0, reason: String::new() },
         detail: Detail { denoised: base.x, events: base.main, secondary: base.secondary, stages, periodicity: base.periodicity },
     }
 }

@@ -87,3 +87,15 @@ fn every_gallery_signal_is_read_and_classified_with_a_determined_or_explained_ou
         }
     }
 }
+
+/// Prints the stationarity check of the signals named in GALLERY_IDS (a diagnostic).
+#[test]
+#[ignore = "diagnostic: GALLERY_IDS=g01,g02 … --ignored --nocapture"]
+fn stationarity_of_named_signals() {
+    let th = Thresholds::default();
+    for id in std::env::var("GALLERY_IDS").unwrap_or_default().split(',').filter(|s| !s.is_empty()) {
+        let s = read(id);
+        let r = classify(&s, &th);
+        println!("{id}: n {} {} | {:?} | level {:.4} raw noise {:.3e} periods {:?}", s.values.len(), r.region, r.stationarity, slipmap_classify::features::quantile(&s.values, 0.5), r.raw_noise_floor, r.periods);
+    }
+}

@@ -301,8 +301,8 @@ fn list_misclassified_calibration_signals() {
             if r.region != truth && shown < 6 {
                 shown += 1;
                 println!(
-                    "{truth} seed {seed} [{}] n {} -> {} ({:.2}): {} | acf {:?} cv {:?} spread {:?} curved {:?} bend {:?} fluct {:?} s/n {:?} main {} sec {} half {}",
-                    l.family, r.samples, r.region, r.confidence, r.reason, r.autocorrelation.value, r.interval_cv.value, r.shape_spread.value,
+                    "{truth} seed {seed} [{}] n {} -> {} ({:.2}): {} | stationarity {:?} | acf {:?} cv {:?} spread {:?} curved {:?} bend {:?} fluct {:?} s/n {:?} main {} sec {} half {}",
+                    l.family, r.samples, r.region, r.confidence, r.reason, r.stationarity, r.autocorrelation.value, r.interval_cv.value, r.shape_spread.value,
                     r.curved_fraction.value, r.bend_consistency.value, r.fluctuation.value, r.slip_to_noise.value, r.events, r.secondary_events, r.filter_half_width
                 );
             }

@@ -12,7 +12,10 @@
 //! - **II** irregular in time and shape: random waits *and* random forms, or strong red noise.
 //! - **III** curved (saturating) loading and S-shaped slips at irregular times, finely or coarsely
 //!   sampled.
-//! - **steady**: a flat force with small noise and rare spikes (no stick-slip).
+//! - **steady**: a flat force with small noise and rare spikes (no stick-slip), or a ringdown (an
+//!   oscillation whose envelope decays by 2–4 e-folds).
+//! - A quarter of the V signals start with an irregular transient (10–40 % of the record), and are
+//!   labelled by the stationary part that follows.
 //!
 //! Samples per cycle: 10–20 for the coarse periodic families (sine, sawtooth, harmonic form),
 //! 25–60 for coarse III, 30–300 otherwise. Half of all signals get recording artefacts (impulsive
@@ -104,6 +107,34 @@ fn cycles_and_spc(rng: &mut ChaCha8Rng, coarse: bool) -> (usize, f64) {
     (cycles, per)
 }
 
+/// One cycle of random wait and random form (region II's, and the irregular transients'): a
+/// loading stage of random length, rise, bend and bumps, then a stair-like slip of random size,
+/// from `level`; returns the level it ends at.
+fn random_cycle(rng: &mut ChaCha8Rng, v: &mut Vec<f64>, amp: f64, per: f64, level: f64) -> f64 {
+    let len = (per * lognormal(rng, 0.7)).max(12.0) as usize;
+    let rise = amp * lognormal(rng, 0.6);
+    let bend: f64 = rng.gen_range(-3.0..3.0);
+    let bumps = rng.gen_range(0.0..0.4);
+    let bf = rng.gen_range(2.0..7.0);
+    let stick = (len as f64 * rng.gen_range(0.4..0.9)) as usize;
+    let start = level;
+    for k in 0..stick {
+        let u = k as f64 / stick as f64;
+        let shaped = if bend.abs() < 0.1 { u } else { ((bend * u).exp() - 1.0) / (bend.exp() - 1.0) };
+        v.push(start + rise * (shaped + bumps * (bf * PI * u).sin()));
+    }
+    let top = start + rise;
+    let fall = rise * rng.gen_range(0.5..1.5);
+    let steps = rng.gen_range(1..4);
+    let slip = len - stick;
+    for k in 0..slip {
+        let u = k as f64 / slip.max(1) as f64;
+        let stair = ((u * steps as f64).floor() + ((u * steps as f64).fract() * 4.0).min(1.0)) / steps as f64;
+        v.push(top - fall * stair);
+    }
+    (top - fall).clamp(-2.0 * amp, 2.0 * amp)
+}
+
 /// Generate one labelled signal.
 pub fn generate(truth: Region, seed: u64) -> Labelled {
     let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (truth as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03));
@@ -111,7 +142,7 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
     let time_unit = 10f64.powf(rng.gen_range(-3.0..2.0));
     let noise = amp * rng.gen_range(0.003..0.02);
     let mut v: Vec<f64> = Vec::new();
-    let family;
+    let mut family;
     // The mean force: stick-slip rides on a friction level of one to five amplitudes.
     let mut offset = amp * rng.gen_range(1.0..5.0);
     let per;
@@ -160,6 +191,24 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
                         }
                     }
                 }
+            }
+            if rng.gen_bool(0.25) {
+                // An irregular start of 10–40 % of the record (random waits and forms at 0.4–0.8 of
+                // the amplitude, so its envelope is comparable with the regular part's: a start
+                // several times larger that dies away is a ringdown), labelled by the stationary
+                // part that follows it.
+                family = "V after an irregular start";
+                let frac = rng.gen_range(0.1..0.4);
+                let target = (v.len() as f64 * frac / (1.0 - frac)) as usize;
+                let a = amp * rng.gen_range(0.4..0.8);
+                let mut level = amp * rng.gen_range(0.0..0.5);
+                let mut start = Vec::new();
+                while start.len() < target {
+                    level = random_cycle(&mut rng, &mut start, a, per, level);
+                }
+                start.truncate(target);
+                start.append(&mut v);
+                v = start;
             }
         }
         Region::IV => {
@@ -229,28 +278,7 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
                 family = "II random waits and forms";
                 let mut level: f64 = 0.0;
                 for _ in 0..cycles {
-                    let len = (per * lognormal(&mut rng, 0.7)).max(12.0) as usize;
-                    let rise = amp * lognormal(&mut rng, 0.6);
-                    let bend: f64 = rng.gen_range(-3.0..3.0);
-                    let bumps = rng.gen_range(0.0..0.4);
-                    let bf = rng.gen_range(2.0..7.0);
-                    let stick = (len as f64 * rng.gen_range(0.4..0.9)) as usize;
-                    let start = level;
-                    for k in 0..stick {
-                        let u = k as f64 / stick as f64;
-                        let shaped = if bend.abs() < 0.1 { u } else { ((bend * u).exp() - 1.0) / (bend.exp() - 1.0) };
-                        v.push(start + rise * (shaped + bumps * (bf * PI * u).sin()));
-                    }
-                    let top = start + rise;
-                    let fall = rise * rng.gen_range(0.5..1.5);
-                    let steps = rng.gen_range(1..4);
-                    let slip = len - stick;
-                    for k in 0..slip {
-                        let u = k as f64 / slip.max(1) as f64;
-                        let stair = ((u * steps as f64).floor() + ((u * steps as f64).fract() * 4.0).min(1.0)) / steps as f64;
-                        v.push(top - fall * stair);
-                    }
-                    level = (top - fall).clamp(-2.0 * amp, 2.0 * amp);
+                    level = random_cycle(&mut rng, &mut v, amp, per, level);
                 }
             }
         }
@@ -276,6 +304,22 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
                     let u = k as f64 / slip as f64;
                     v.push(top * (1.0 - u * u * (3.0 - 2.0 * u)));
                 }
+            }
+        }
+        Region::Steady if rng.gen_bool(0.4) => {
+            // A ringdown: an oscillation (a sine with a second harmonic) whose envelope decays by
+            // 2–4 e-folds over the record towards a small residual (0–5 %), on a mean force of
+            // 0.5–3 amplitudes: no stick-slip.
+            family = "steady: ringdown";
+            per = rng.gen_range(30.0..300.0);
+            let n = (rng.gen_range(15.0..40.0) * per) as usize;
+            let decay = rng.gen_range(2.0..4.0);
+            let residual = rng.gen_range(0.0..0.05);
+            let (h2, ph2) = (rng.gen_range(0.0..0.3), rng.gen_range(0.0..TAU));
+            offset = amp * rng.gen_range(0.5..3.0);
+            for k in 0..n {
+                let (t, ph) = (k as f64 / n as f64, TAU * k as f64 / per);
+                v.push(amp * ((-decay * t).exp() + residual) * (ph.sin() + h2 * (2.0 * ph + ph2).sin()));
             }
         }
         Region::Steady => {
