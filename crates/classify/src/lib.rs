@@ -197,7 +197,7 @@ impl Default for Thresholds {
             steady_fluctuation: 0.02,
             steady_slip_to_noise: 6.0,
             ringdown_ratio: 1.0 / 3.0,
-            stationary_envelope: 1.5,
+            stationary_envelope: 1.3,
             stationary_level: 0.25,
             stationary_correlation: 0.5,
             min_samples_per_cycle: 8.0,

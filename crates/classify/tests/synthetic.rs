@@ -154,6 +154,9 @@ fn calibrate_thresholds() {
     let grid: Vec<(&str, Set, Vec<f64>)> = vec![
         ("fold_spread", |t, v| t.fold_spread = v, vec![0.04, 0.05, 0.06, 0.07, 0.08]),
         ("shape_spread", |t, v| t.shape_spread = v, vec![0.07, 0.08, 0.085, 0.09, 0.095, 0.1, 0.11]),
+        ("ringdown_ratio", |t, v| t.ringdown_ratio = v, vec![0.2, 0.25, 1.0 / 3.0, 0.4, 0.5]),
+        ("stationary_envelope", |t, v| t.stationary_envelope = v, vec![1.3, 1.5, 2.0]),
+        ("stationary_correlation", |t, v| t.stationary_correlation = v, vec![0.3, 0.5, 0.7]),
         ("autocorrelation", |t, v| t.autocorrelation = v, vec![0.3, 0.4, 0.5, 0.6, 0.7]),
         ("main_size_fraction", |t, v| t.main_size_fraction = v, vec![0.05, 0.1, 0.15, 0.2, 0.3]),
         ("main_spread_fraction", |t, v| t.main_spread_fraction = v, vec![0.0, 0.03, 0.05, 0.08, 0.12]),
@@ -364,4 +367,28 @@ impl Split for f64 {
 #[ignore = "diagnostic: --ignored --nocapture"]
 fn calibration_set_under_the_defaults() {
     print(&outcomes(CALIBRATION, &Thresholds::default()), "calibration set (seeds 0-59), defaults");
+}
+
+/// Per-cycle shape distances of one family signal (a diagnostic): DIAG=IV:11.
+#[test]
+#[ignore = "diagnostic: DIAG=IV:11 --ignored --nocapture"]
+fn cycle_distances_of_one_signal() {
+    let Ok(d) = std::env::var("DIAG") else { return };
+    let (t, seed) = d.split_once(':').unwrap();
+    let truth = TRUTHS.into_iter().find(|r| r.name() == t).unwrap();
+    let l = generate(truth, seed.parse().unwrap());
+    let r = classify(&l.signal, &Thresholds::default());
+    let x = &r.detail.denoised;
+    let ev = &r.detail.events;
+    let shapes = slipmap_classify::features::cycle_shapes(x, ev);
+    let dist = slipmap_classify::features::shape_distances(&shapes);
+    println!("{} {} spread {:?} noise {:.3e} raw {:.3e} half {}", l.family, r.region, r.shape_spread.value, r.noise_floor, r.raw_noise_floor, r.filter_half_width);
+    let m = shapes[0].len();
+    let mean: Vec<f64> = (0..m).map(|k| shapes.iter().map(|s| s[k]).sum::<f64>() / shapes.len() as f64).collect();
+    let worst = dist.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).unwrap().0;
+    println!("mean  {:?}", mean.iter().map(|v| (v * 100.0).round() as i64).collect::<Vec<_>>());
+    println!("worst {:?}", shapes[worst].iter().map(|v| (v * 100.0).round() as i64).collect::<Vec<_>>());
+    for (w, d) in ev.windows(2).zip(&dist) {
+        println!("stick {:5} slip {:4} rise {:.4} dist {:.3} rel-noise {:.3}", w[1].peak - w[0].trough, w[1].trough - w[1].peak, x[w[1].peak] - x[w[0].trough], d, r.noise_floor / (x[w[1].peak] - x[w[0].trough]));
+    }
 }
