@@ -231,7 +231,8 @@ fn too_short_signals_are_undetermined_with_the_signal_needed() {
 fn streaming_gives_the_batch_answer_and_settles() {
     let th = Thresholds::default();
     for region in [Region::V, Region::IV, Region::II] {
-        let s = generate(region, 11).signal;
+        let l = generate(region, 11);
+        let s = l.signal;
         let mut st = slipmap_classify::Streaming::new(th.clone());
         let mut evaluations = 0;
         for (k, &v) in s.values.iter().enumerate() {
@@ -244,8 +245,10 @@ fn streaming_gives_the_batch_answer_and_settles() {
         assert_eq!(stream.region, batch.region);
         assert_eq!(stream.confidence, batch.confidence);
         assert!(!st.history().is_empty());
-        if batch.region == region && batch.confidence >= 0.9 {
-            assert_eq!(st.settled(), Some(region), "{region}: history {:?}", st.history());
+        // A record that starts with a transient shows its stationary label only in the last
+        // evaluations (its earlier prefixes are mostly transient), so it need not have settled.
+        if batch.region == region && batch.confidence >= 0.9 && batch.stationarity.dropped_samples == 0 {
+            assert_eq!(st.settled(), Some(region), "{region} [{}]: history {:?}", l.family, st.history());
         }
         // `held` measures the trailing run of sure, agreeing evaluations.
         let h = st.history();
