@@ -51,8 +51,8 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// Version of the decision procedure: bump it whenever the same signal and the same
 /// [`Thresholds`] could get another answer (a feature computed differently, a new rule). With
 /// [`Thresholds::digest`] it identifies a label, so a sweep relabels its stored signals when either
-/// changes (and simulates nothing).
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2";
+/// changes (and simulates nothing). 2.1: the stationarity check (ringdowns, start transients).
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.1";
 
 /// The paper's regions, steady sliding (no stick-slip), and the honest answer when the signal is
 /// too short or too coarsely sampled.
