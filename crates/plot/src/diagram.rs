@@ -131,7 +131,7 @@ where
         .map(|r| (r, false, format!("region {r}")))
         .collect();
     rows.push((Region::Steady, false, "steady sliding".into()));
-    rows.push((Region::Undetermined, false, "undetermined (too short or coarse)".into()));
+    rows.push((Region::Undetermined, false, "undetermined (short or coarse)".into()));
     rows.push((Region::Undetermined, true, "stopped: overlap > d/4".into()));
     for (k, (r, failed, label)) in rows.iter().enumerate() {
         let y = 80 + 32 * k as i32;
