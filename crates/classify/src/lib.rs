@@ -395,6 +395,20 @@ fn fluctuation(x: &[f64], level: f64) -> f64 {
 }
 
 /// The stronger of two periodicities (higher autocorrelation at the period).
+/// The main slips of the narrowest-filtered signal `x1` (the first pass, before the filter width
+/// is chosen from the samples per cycle; the stationarity check uses it too).
+pub(crate) fn first_pass_main_slips(x1: &[f64], th: &Thresholds) -> Vec<features::Event> {
+    features::main_slips(
+        x1,
+        th.event_noise_factor * features::noise_floor(x1),
+        th.main_size_fraction,
+        th.main_spread_fraction * features::spread_5_95(x1),
+        th.shoulder_ratio,
+        th.ringing_rate,
+    )
+    .0
+}
+
 fn stronger(a: Option<Periodicity>, b: Option<Periodicity>) -> Option<Periodicity> {
     match (a, b) {
         (Some(a), Some(b)) => Some(if b.at_period > a.at_period { b } else { a }),
@@ -495,15 +509,7 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
     let raw_periodicity = features::periodicity(raw, th.min_periods);
     let x1 = features::running_median(raw, 1);
     let first_periodicity = stronger(features::periodicity(&x1, th.min_periods), raw_periodicity.clone());
-    let first_main = features::main_slips(
-        &x1,
-        th.event_noise_factor * features::noise_floor(&x1),
-        th.main_size_fraction,
-        th.main_spread_fraction * features::spread_5_95(&x1),
-        th.shoulder_ratio,
-        th.ringing_rate,
-    )
-    .0;
+    let first_main = first_pass_main_slips(&x1, th);
     let half = half_width(samples_per_cycle(&first_periodicity, &first_main, th), th);
     let x = if half == 1 { x1 } else { features::running_median(raw, half) };
     let base = measure(&raw_periodicity, x, half, sigma_raw, level, th, &BASE, None);

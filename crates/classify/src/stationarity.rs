@@ -59,14 +59,7 @@ pub fn assess(raw: &[f64], th: &Thresholds) -> Stationarity {
     let cycle = match features::periodicity(&x1, th.min_periods) {
         Some(p) if p.at_period > th.autocorrelation => p.period,
         _ => {
-            let (main, _) = features::main_slips(
-                &x1,
-                th.event_noise_factor * features::noise_floor(&x1),
-                th.main_size_fraction,
-                th.main_spread_fraction * features::spread_5_95(&x1),
-                th.shoulder_ratio,
-                th.ringing_rate,
-            );
+            let main = crate::first_pass_main_slips(&x1, th);
             let iv: Vec<f64> = main.windows(2).map(|p| (p[1].peak - p[0].peak) as f64).collect();
             if iv.is_empty() { 0.0 } else { features::quantile(&iv, 0.5) }
         }
