@@ -435,9 +435,20 @@ impl Engine {
         out
     }
 
-    /// Total mechanical energy (erg): kinetic + normal springs + tangential springs + bonds +
-    /// gravity. Exact for conservative models; with damping it can only decrease.
+    /// Total mechanical energy (erg): the sum of [`Engine::energy_terms`]. Exact for conservative
+    /// models; with damping it can only decrease.
     pub fn energy<L, F, C, R, G, D>(&self, m: &Model<L, F, C, R, G, D>) -> f64
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        G: Gravity,
+    {
+        self.energy_terms(m).total()
+    }
+
+    /// The mechanical energy's terms (erg), each summed on its own (the golden files keep them apart).
+    pub fn energy_terms<L, F, C, R, G, D>(&self, m: &Model<L, F, C, R, G, D>) -> EnergyTerms
     where
         L: ContactLaw,
         F: Friction,
@@ -446,7 +457,7 @@ impl Engine {
     {
         let w = &self.world;
         let nl = &self.neighbors;
-        let mut e = w.kinetic_energy();
+        let mut t = EnergyTerms { kinetic: w.kinetic_energy(), ..EnergyTerms::default() };
         for k in 0..nl.pi.len() {
             let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
             let dx = w.wrap_dx(w.x[i] - w.x[j]);
@@ -454,26 +465,46 @@ impl Engine {
             let r = (dx * dx + dy * dy).sqrt();
             let rsum = w.radius[i] + w.radius[j];
             if r < rsum {
-                e += m.law.normal_energy(r, rsum);
+                t.normal += m.law.normal_energy(r, rsum);
                 if F::ON {
                     let meff = 1.0 / (w.inv_mass[i] + w.inv_mass[j]);
                     let (kt, _) = m.law.tangential(r, rsum, meff);
-                    e += 0.5 * kt * (nl.shear_x[k].powi(2) + nl.shear_y[k].powi(2));
+                    t.tangential += 0.5 * kt * (nl.shear_x[k].powi(2) + nl.shear_y[k].powi(2));
                 }
             }
             if C::ON && nl.bonded[k] {
-                e += m.cohesion.energy(r, rsum, m.cohesion.range(w.radius[i], w.radius[j]));
+                t.bond += m.cohesion.energy(r, rsum, m.cohesion.range(w.radius[i], w.radius[j]));
             }
         }
         if G::ON {
             let g = m.gravity.g();
             for i in 0..w.n_mobile {
-                e += w.mass[i] * g * w.y[i];
+                t.gravity += w.mass[i] * g * w.y[i];
             }
             if let Some(c) = &w.cover {
-                e += c.mass * g * c.y;
+                t.gravity += c.mass * g * c.y;
             }
         }
-        e
+        t
+    }
+}
+
+/// The terms of the mechanical energy (erg), from [`Engine::energy_terms`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnergyTerms {
+    pub kinetic: f64,
+    /// Normal springs (eq. 1's elastic part).
+    pub normal: f64,
+    /// Tangential springs (the friction history).
+    pub tangential: f64,
+    /// Cohesive bonds.
+    pub bond: f64,
+    /// Gravity (mobile disks and the cover).
+    pub gravity: f64,
+}
+
+impl EnergyTerms {
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.normal + self.tangential + self.bond + self.gravity
     }
 }

@@ -59,7 +59,7 @@ pub mod sink;
 pub mod world;
 
 pub use error::{EngineError, Overload, PairKind, Refusal, RunError, SceneError};
-pub use integrator::Engine;
+pub use integrator::{Engine, EnergyTerms};
 pub use contact::PairForce;
 pub use isa::Isa;
 pub use packing::{engine_from_packing, packing_key, prepare, Packing};

@@ -22,7 +22,7 @@ use common::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use slipmap_engine::law::{
-    Cohesion, ContactLaw, Coulomb, Friction, Frictionless, Hooke, LimitDamping, NoCohesion, NoSpin, PaperCohesion,
+    Cohesion, ContactLaw, Coulomb, Friction, Frictionless, Gravity, Hooke, LimitDamping, Model, NoCohesion, NoSpin, PaperCohesion,
     PaperLaw, Rotation, Spin,
 };
 use slipmap_engine::{Disk, DiskKind, Engine, Isa, NullSink, World};
@@ -126,28 +126,9 @@ fn engine_for(cfg: &Config) -> Engine {
 }
 
 /// kinetic, normal springs, tangential springs, bonds (erg): the terms `Engine::energy` sums.
-fn energies<L: ContactLaw, F: Friction, C: Cohesion>(e: &Engine, law: &L, coh: &C) -> Vec<f64> {
-    let w = &e.world;
-    let nl = &e.neighbors;
-    let (mut normal, mut tangential, mut bond) = (0.0, 0.0, 0.0);
-    for k in 0..nl.len() {
-        let (i, j) = (nl.pi[k] as usize, nl.pj[k] as usize);
-        let dx = w.wrap_dx(w.x[i] - w.x[j]);
-        let dy = w.y[i] - w.y[j];
-        let r = (dx * dx + dy * dy).sqrt();
-        let rsum = w.radius[i] + w.radius[j];
-        if r < rsum {
-            normal += law.normal_energy(r, rsum);
-            if F::ON {
-                let (kt, _) = law.tangential(r, rsum, nl.meff[k]);
-                tangential += 0.5 * kt * (nl.shear_x[k].powi(2) + nl.shear_y[k].powi(2));
-            }
-        }
-        if C::ON && nl.bonded[k] {
-            bond += coh.energy(r, rsum, coh.range(w.radius[i], w.radius[j]));
-        }
-    }
-    vec![w.kinetic_energy(), normal, tangential, bond]
+fn energies<L: ContactLaw, F: Friction, C: Cohesion, R, G: Gravity, D>(e: &Engine, m: &Model<L, F, C, R, G, D>) -> Vec<f64> {
+    let t = e.energy_terms(m);
+    vec![t.kinetic, t.normal, t.tangential, t.bond]
 }
 
 fn forces<Ro: Rotation>(w: &World) -> Vec<Vec<f64>> {
@@ -188,7 +169,7 @@ fn replay<L: ContactLaw, F: Friction, C: Cohesion, Ro: Rotation>(
     if F::ON || C::ON {
         b.insert(format!("{name}/init_history"), history(&e));
     }
-    b.insert(format!("{name}/init_energy"), vec![energies::<L, F, C>(&e, &law, &c)]);
+    b.insert(format!("{name}/init_energy"), vec![energies(&e, &m)]);
     if full {
         e.run(&m, RUN_STEPS, u64::MAX, &mut NullSink).unwrap();
         let w = &e.world;
@@ -196,7 +177,7 @@ fn replay<L: ContactLaw, F: Friction, C: Cohesion, Ro: Rotation>(
         b.insert(format!("{name}/run_state"), state.collect());
         b.insert(format!("{name}/run_forces"), forces::<Ro>(w));
         b.insert(format!("{name}/run_history"), history(&e));
-        b.insert(format!("{name}/run_energy"), vec![energies::<L, F, C>(&e, &law, &c)]);
+        b.insert(format!("{name}/run_energy"), vec![energies(&e, &m)]);
     }
     Some(b)
 }
