@@ -373,6 +373,8 @@ fn a_non_finite_state_is_reported_not_propagated() {
 fn collisions_agree_with_the_lammps_twin() {
     // Runs ../../scripts/lammps/collision.in (the anchors' twin) when LAMMPS is installed.
     let Ok(lmp) = which_lmp() else {
+        // Under CI (.ci/run installs lammps) a missing `lmp` is a broken set-up, not a skip.
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "CI=true: this test needs `lmp` (apt-get install lammps) and must not skip");
         eprintln!("SKIPPED collisions_agree_with_the_lammps_twin: no `lmp` on PATH (apt-get install lammps)");
         return;
     };
