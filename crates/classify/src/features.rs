@@ -88,6 +88,51 @@ pub fn noise_floor(x: &[f64]) -> f64 {
     sigma.max(q).max(1e-4 * range).max(f64::MIN_POSITIVE)
 }
 
+/// Which way the slips go (METHODS §7; issue 11, defect b): stick-slip loads slowly and slips
+/// fast, so its increments are skewed towards the slip's direction — a long tail of a few large
+/// falls for a spring force, of a few large rises for the grains' force on a cover riding a
+/// washboard (fast rise, slow fall). Returns the skewness m₃/m₂^{3/2} of the increments
+/// x[k + L] − x[k] at the lag L (1, 2, 4, … up to n/32) where it is largest in magnitude (the lag
+/// at which the slips stand out of the noise best): negative for falling slips, positive for
+/// rising ones, near 0 for a symmetric signal (a sine, noise). Long records use every k-th
+/// increment (at most 2¹⁸ per lag).
+pub fn increment_skewness(x: &[f64]) -> f64 {
+    let n = x.len();
+    let stride = (n >> 18).max(1);
+    let mut best = 0.0f64;
+    let mut lag = 1;
+    while lag <= n / 32 {
+        let (mut s1, mut count) = (0.0, 0.0);
+        for k in (0..n - lag).step_by(stride) {
+            s1 += x[k + lag] - x[k];
+            count += 1.0;
+        }
+        let mean = s1 / count;
+        let (mut m2, mut m3) = (0.0, 0.0);
+        for k in (0..n - lag).step_by(stride) {
+            let d = x[k + lag] - x[k] - mean;
+            m2 += d * d;
+            m3 += d * d * d;
+        }
+        let (m2, m3) = (m2 / count, m3 / count);
+        let skew = if m2 > 0.0 { m3 / m2.powf(1.5) } else { 0.0 };
+        if skew.is_finite() && skew.abs() > best.abs() {
+            best = skew;
+        }
+        lag *= 2;
+    }
+    best
+}
+
+/// `x` less its least-squares line, and the line's change over the record (slope × (n − 1)).
+pub fn detrended(x: &[f64]) -> (Vec<f64>, f64) {
+    let n = x.len() as f64;
+    let (tm, xm) = ((n - 1.0) / 2.0, x.iter().sum::<f64>() / n);
+    let (sty, stt) = x.iter().enumerate().fold((0.0, 0.0), |(a, b), (k, v)| (a + (k as f64 - tm) * (v - xm), b + (k as f64 - tm).powi(2)));
+    let slope = if stt > 0.0 { sty / stt } else { 0.0 };
+    (x.iter().enumerate().map(|(k, v)| v - xm - slope * (k as f64 - tm)).collect(), slope * (n - 1.0))
+}
+
 /// A slip event: the force falls from `peak` to `trough` (sample indices).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Event {

@@ -52,7 +52,8 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// [`Thresholds`] could get another answer (a feature computed differently, a new rule). With
 /// [`Thresholds::digest`] it identifies a label, so a sweep relabels its stored signals when either
 /// changes (and simulates nothing). 2.1: the stationarity check (ringdowns, start transients).
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.1";
+/// 2.2: the slips' direction (rising slips analysed negated) and the loading-trend test.
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.2";
 
 /// The paper's regions, steady sliding (no stick-slip), and the honest answer when the signal is
 /// too short or too coarsely sampled.
@@ -136,8 +137,12 @@ pub struct Thresholds {
     /// Steady sliding when (p95 − p5 of the detrended, denoised force) / |median force| is below
     /// this …
     pub steady_fluctuation: f64,
-    /// … or the median main slip is smaller than this many times the raw signal's noise floor.
+    /// … or the median main slip is smaller than this many times the raw signal's noise floor;
+    /// but a record that passes a steady test (or the ringdown test) while its linear trend changes
+    /// the force by more than this many times the p5–p95 spread of what the line leaves is one
+    /// loading stage, shorter than a cycle: undetermined, not steady.
     pub steady_slip_to_noise: f64,
+    pub loading_trend: f64,
     /// Ringdown (steady): the envelopes of the quarters decay, the last below this fraction of
     /// the first ([`stationarity::is_ringdown`]).
     pub ringdown_ratio: f64,
@@ -196,6 +201,7 @@ impl Default for Thresholds {
             bend_consistency: 0.6,
             steady_fluctuation: 0.02,
             steady_slip_to_noise: 6.0,
+            loading_trend: 5.0,
             ringdown_ratio: 1.0 / 3.0,
             stationary_envelope: 1.3,
             stationary_level: 0.25,
@@ -294,6 +300,13 @@ pub struct Report {
     /// Steady-sliding tests: relative fluctuation, and median main slip over the raw noise floor.
     pub fluctuation: Compared,
     pub slip_to_noise: Compared,
+    /// The linear trend's change over the record in p5–p95 spreads of what it leaves: above its
+    /// threshold a record that looks steady is one loading stage (undetermined).
+    pub loading_trend: Compared,
+    /// Which way the slips go: "falling" (slow rise, fast drop: a spring force) or "rising" (fast
+    /// rise, slow fall: the grains' force on a washboard). A rising record is analysed negated;
+    /// `detail` is given back in the record's own sign.
+    pub slip_direction: &'static str,
     /// Coefficient of variation of the main drop sizes (reported, not used: with a constant
     /// loading rate irregular waiting times give irregular drops even when the shape is regular).
     pub drop_cv: Option<f64>,
@@ -335,6 +348,8 @@ struct Measures {
     stages: Vec<StageFit>,
     fluctuation: f64,
     slip_to_noise: f64,
+    /// The linear trend's change over the p5–p95 spread of what it leaves.
+    trend: f64,
     drops: Vec<f64>,
 }
 
@@ -384,14 +399,13 @@ fn samples_per_cycle(periodicity: &Option<Periodicity>, main: &[Event], th: &Thr
 }
 
 /// (p95 − p5 of the detrended signal) / |median force|: how much the force fluctuates relative to
-/// its level.
-fn fluctuation(x: &[f64], level: f64) -> f64 {
-    let n = x.len() as f64;
-    let (tm, xm) = ((n - 1.0) / 2.0, x.iter().sum::<f64>() / n);
-    let (sty, stt) = x.iter().enumerate().fold((0.0, 0.0), |(a, b), (k, v)| (a + (k as f64 - tm) * (v - xm), b + (k as f64 - tm).powi(2)));
-    let slope = if stt > 0.0 { sty / stt } else { 0.0 };
-    let detrended: Vec<f64> = x.iter().enumerate().map(|(k, v)| v - slope * (k as f64 - tm)).collect();
-    if level != 0.0 { features::spread_5_95(&detrended) / level.abs() } else { f64::INFINITY }
+/// its level; and the linear trend's change over the record in units of that p95 − p5 (floored at
+/// the noise floor `sigma`): how much one loading stage the record is.
+fn fluctuation_and_trend(x: &[f64], level: f64, sigma: f64) -> (f64, f64) {
+    let (rest, change) = features::detrended(x);
+    let spread = features::spread_5_95(&rest);
+    let fluctuation = if level != 0.0 { spread / level.abs() } else { f64::INFINITY };
+    (fluctuation, change.abs() / spread.max(sigma))
 }
 
 /// The stronger of two periodicities (higher autocorrelation at the period).
@@ -417,7 +431,7 @@ fn stronger(a: Option<Periodicity>, b: Option<Periodicity>) -> Option<Periodicit
 }
 
 /// Measure a denoised signal `x` (raw noise floor `sigma_raw`, median of the raw force `level`).
-fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigma_raw: f64, level: f64, th: &Thresholds, p: &Perturbation, known: Option<(f64, f64, f64)>) -> Measures {
+fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigma_raw: f64, level: f64, th: &Thresholds, p: &Perturbation, known: Option<(f64, f64, f64, f64)>) -> Measures {
     let sigma = known.map_or_else(|| features::noise_floor(&x), |k| k.0);
     let spread = known.map_or_else(|| features::spread_5_95(&x), |k| k.2);
     let (main, secondary) = features::main_slips(
@@ -442,16 +456,44 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
     };
     let stages: Vec<StageFit> = main.windows(2).filter_map(|w| features::fit_stick(&x, w[0].trough, w[1].peak)).collect();
     let drops: Vec<f64> = main.iter().map(|e| x[e.peak] - x[e.trough]).collect();
-    let fluctuation = known.map_or_else(|| fluctuation(&x, level), |k| k.1);
+    let (fluctuation, trend) = known.map_or_else(|| fluctuation_and_trend(&x, level, sigma), |k| (k.1, k.3));
     let slip_to_noise = features::quantile(&drops, 0.5) / sigma_raw;
-    Measures { x, half, sigma, spread, main, secondary, periodicity, intervals, events_per_cycle, dists, folded, stages, fluctuation, slip_to_noise, drops }
+    Measures { x, half, sigma, spread, main, secondary, periodicity, intervals, events_per_cycle, dists, folded, stages, fluctuation, slip_to_noise, trend, drops }
 }
 
-/// Classify a uniformly sampled signal: the stationarity check first ([`stationarity`]): a
+/// Classify a uniformly sampled signal: the slips' direction first
+/// ([`features::increment_skewness`]; a record whose slips rise is analysed negated, so every rule
+/// below sees slow loading and fast slips), then the stationarity check ([`stationarity`]): a
 /// ringdown is steady sliding, a start transient is dropped; then the analysis of what remains.
 pub fn classify(signal: &ShearSignal, th: &Thresholds) -> Report {
+    if features::increment_skewness(&signal.values) <= 0.0 {
+        return classify_falling(signal, th);
+    }
+    let negated = ShearSignal { t0: signal.t0, dt: signal.dt, values: signal.values.iter().map(|v| -v).collect() };
+    let mut r = classify_falling(&negated, th);
+    // Back in the record's own sign (the plot draws these on the record).
+    r.slip_direction = "rising";
+    r.detail.denoised.iter_mut().for_each(|v| *v = -*v);
+    for s in &mut r.detail.stages {
+        s.line.iter_mut().chain(s.cubic.iter_mut()).for_each(|c| *c = -*c);
+    }
+    r
+}
+
+/// [`classify`] on a record whose slips fall.
+fn classify_falling(signal: &ShearSignal, th: &Thresholds) -> Report {
     let n = signal.values.len();
-    let st = stationarity::assess(&signal.values, th);
+    let mut st = stationarity::assess(&signal.values, th);
+    // A trend with a decaying wiggle on it (a spring loading from rest) is one loading stage, not a
+    // ringdown: the analysis below says so.
+    if st.ringdown {
+        let x1 = features::running_median(&signal.values, 1);
+        let (_, trend) = fluctuation_and_trend(&x1, features::quantile(&x1, 0.5), features::noise_floor(&x1));
+        if trend > th.loading_trend {
+            st.ringdown = false;
+            st.reason = format!("{}; but a trend of {trend:.0} spreads of what it leaves: one loading stage, not a ringdown", st.reason);
+        }
+    }
     if st.ringdown {
         let mut r = analyse(signal, th);
         // The confidence: the ringdown test again without the first, or the last, tenth.
@@ -527,9 +569,9 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
             } else if p.trim_start > 0.0 || p.trim_end > 0.0 {
                 let a = (p.trim_start * n as f64) as usize;
                 let b = n - (p.trim_end * n as f64) as usize;
-                measure(&features::periodicity(&raw[a..b], th.min_periods), base.x[a..b].to_vec(), half, sigma_raw, level, th, p, Some((base.sigma, base.fluctuation, base.spread)))
+                measure(&features::periodicity(&raw[a..b], th.min_periods), base.x[a..b].to_vec(), half, sigma_raw, level, th, p, Some((base.sigma, base.fluctuation, base.spread, base.trend)))
             } else if p.event_scale != 1.0 {
-                measure(&raw_periodicity, base.x.clone(), half, sigma_raw, level, th, p, Some((base.sigma, base.fluctuation, base.spread)))
+                measure(&raw_periodicity, base.x.clone(), half, sigma_raw, level, th, p, Some((base.sigma, base.fluctuation, base.spread, base.trend)))
             } else {
                 // Stage-fit thresholds only: the same measures, decided again.
                 let got = decide(&base, &base.intervals, &base.dists, &base.stages, th, p.curvature_scale);
@@ -597,6 +639,8 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
         bend_consistency: Compared::above(bend_consistency(&stages).unwrap_or(f64::NAN), th.bend_consistency),
         fluctuation: Compared::below(base.fluctuation, th.steady_fluctuation),
         slip_to_noise: Compared::below(base.slip_to_noise, th.steady_slip_to_noise),
+        loading_trend: Compared::above(base.trend, th.loading_trend),
+        slip_direction: "falling",
         drop_cv: Compared::finite(features::cv(&base.drops)),
         stationarity: stationarity::Stationarity { envelope_ratio: None, ringdown: false, dropped_samples: 0, reason: String::new() },
         detail: Detail { denoised: base.x, events: base.main, secondary: base.secondary, stages, periodicity: base.periodicity },
@@ -639,6 +683,25 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[f64], stages: &[StageFit], t
     let n_events = m.main.len();
     let out = |region, time, shape, curvature, reason: String| Decision { region, time, shape, curvature, reason, more: None, finer: None };
     let u = Judgement::Undetermined;
+    // One loading stage (the spring still loading, no slip yet): a trend that dwarfs what it
+    // leaves, whatever that is (noise, a mains line or ADC steps on the ramp, which may even be
+    // periodic and drop by more than the noise: a ripple on a ramp is no stick-slip at the
+    // record's scale). A trend is not steady sliding; the record is shorter than one cycle, and a
+    // time judgement needs `min_events` of them.
+    if m.trend > th.loading_trend {
+        let mut d = out(
+            Region::Undetermined,
+            u,
+            u,
+            u,
+            format!(
+                "one loading stage, shorter than a cycle: the trend changes the force by {:.0}× the spread of what it leaves (a stick-slip only below {})",
+                m.trend, th.loading_trend
+            ),
+        );
+        d.more = Some(th.min_events as f64);
+        return d;
+    }
     if !periodic {
         let why = if m.fluctuation < th.steady_fluctuation {
             Some(format!("the force fluctuates by {:.1} % of its mean and has no period", 100.0 * m.fluctuation))

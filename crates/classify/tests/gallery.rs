@@ -96,6 +96,31 @@ fn stationarity_of_named_signals() {
     for id in std::env::var("GALLERY_IDS").unwrap_or_default().split(',').filter(|s| !s.is_empty()) {
         let s = read(id);
         let r = classify(&s, &th);
-        println!("{id}: n {} {} | {:?} | level {:.4} raw noise {:.3e} periods {:?}", s.values.len(), r.region, r.stationarity, slipmap_classify::features::quantile(&s.values, 0.5), r.raw_noise_floor, r.periods);
+        println!("{id}: n {} {} slips {} trend {:?} | {:?} | level {:.4} raw noise {:.3e} periods {:?}", s.values.len(), r.region, r.slip_direction, r.loading_trend.value, r.stationarity, slipmap_classify::features::quantile(&s.values, 0.5), r.raw_noise_floor, r.periods);
     }
+}
+
+/// Classifies one slipmap signal.csv (a diagnostic): CLASSIFY_CSV=path[:column] (default column
+/// f_res_dyn), from SKIP_S seconds on (default 0); prints the report's main features.
+#[test]
+#[ignore = "diagnostic: CLASSIFY_CSV=results/fig1/cells/<hash>.csv:f_spring_dyn --ignored --nocapture"]
+fn classify_a_named_csv() {
+    let Ok(spec) = std::env::var("CLASSIFY_CSV") else { return };
+    let (path, column) = spec.split_once(':').unwrap_or((&spec, "f_res_dyn"));
+    let skip: f64 = std::env::var("SKIP_S").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let c = header.iter().position(|h| *h == column).unwrap();
+    let (mut t, mut f) = (Vec::new(), Vec::new());
+    for l in lines {
+        let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+        if v[0] >= skip {
+            t.push(v[0]);
+            f.push(v[c]);
+        }
+    }
+    let r = classify(&ShearSignal::from_pairs(&t, &f, path).unwrap(), &Thresholds::default());
+    println!("{path} [{column}]: {} ({:.2}) slips {}: {}", r.region, r.confidence, r.slip_direction, r.reason);
+    println!("main {} secondary {} per cycle {} period {:?} ({:?}) acf {:?} trend {:?}", r.events, r.secondary_events, r.events_per_cycle, r.period, r.period_method, r.autocorrelation.value, r.loading_trend.value);
 }

@@ -134,3 +134,66 @@ fn odd_signals_get_an_answer_without_panicking() {
         }
     }
 }
+
+/// A spring loading from rest with no slip yet (the engine's K_c = 1 at 0.2 d/s): a rounded
+/// start, then a straight rise with a little noise. By the paper's definitions there is no cycle
+/// to judge: the record is shorter than one stick-slip cycle, so it is undetermined and asks for
+/// a longer record; it is not steady sliding (issue 11, defect a).
+#[test]
+fn one_loading_stage_is_undetermined_and_asks_for_a_longer_record_not_steady() {
+    let mut rnd = noise(12);
+    let n = 4000;
+    let cases: Vec<(&str, Vec<f64>)> = vec![
+        ("straight rise", (0..n).map(|k| 0.02 + 0.065 * k as f64 / n as f64 + 1e-5 * rnd()).collect()),
+        (
+            "rounded start and a decaying wiggle",
+            (0..n)
+                .map(|k| {
+                    let u = k as f64 / n as f64;
+                    let wiggle = 2e-3 * (-u / 0.05).exp() * (std::f64::consts::TAU * 40.0 * u).sin();
+                    0.09 * (u - 0.15 * (1.0 - (-u / 0.15).exp())) + wiggle + 1e-5 * rnd()
+                })
+                .collect(),
+        ),
+    ];
+    for (name, v) in cases {
+        let r = classify(&signal(v), &Thresholds::default());
+        assert_eq!(r.region, Region::Undetermined, "{name}: {}", r.reason);
+        assert!(r.reason.starts_with("one loading stage"), "{name}: {}", r.reason);
+        assert!(r.more_signal_needed.is_some_and(|m| m > 1.0), "{name}");
+        assert!(r.loading_trend.passes, "{name}");
+    }
+}
+
+/// The grains' force on a cover riding a washboard (the engine's K_c = ∞ at 1 d/s): a fast rise,
+/// a dip and a second smaller bump (a shoulder), then a slow fall. Its slips rise: one main slip
+/// per cycle, the shoulder secondary, V (issue 11, defect b).
+#[test]
+fn a_fast_rise_slow_fall_washboard_with_a_shoulder_is_v_with_one_main_slip_per_cycle() {
+    let per = 250.0;
+    let mut rnd = noise(6);
+    let v: Vec<f64> = (0..(per * 30.0) as usize)
+        .map(|k| {
+            let u = (k as f64 / per).fract();
+            let y = if u < 0.05 {
+                -0.3 + 0.67 * u / 0.05
+            } else if u < 0.08 {
+                0.37 - 0.2 * (u - 0.05) / 0.03
+            } else if u < 0.11 {
+                0.17 + 0.07 * (u - 0.08) / 0.03
+            } else {
+                0.24 - 0.54 * (u - 0.11) / 0.89
+            };
+            y + 0.002 * rnd()
+        })
+        .collect();
+    let r = classify(&signal(v), &Thresholds::default());
+    assert_eq!(r.slip_direction, "rising");
+    assert_eq!(r.region, Region::V, "{}", r.reason);
+    assert!((28..=31).contains(&r.events), "{} main slips", r.events);
+    assert!(r.secondary_events >= 20, "{} secondary", r.secondary_events);
+    // The main slips are the rises: each marked peak is the low point before a rise.
+    for e in &r.detail.events {
+        assert!(r.detail.denoised[e.peak] < r.detail.denoised[e.trough], "event {e:?}");
+    }
+}

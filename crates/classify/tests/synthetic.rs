@@ -95,6 +95,19 @@ fn reliability(o: &[Outcome]) -> Vec<(f64, usize, usize)> {
         .collect()
 }
 
+/// Share of the one-loading-stage family (no slip yet, shorter than a cycle) labelled undetermined
+/// with the longer record it needs.
+fn loading_stage_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> f64 {
+    let n = seeds.end - seeds.start;
+    let right = seeds
+        .filter(|&seed| {
+            let r = classify(&generate(Region::Undetermined, seed).signal, th);
+            r.region == Region::Undetermined && r.more_signal_needed.is_some_and(|m| m > 1.0)
+        })
+        .count();
+    right as f64 / n as f64
+}
+
 /// Calibration seeds and evaluation seeds never overlap.
 const CALIBRATION: std::ops::Range<u64> = 0..60;
 const EVALUATION: std::ops::Range<u64> = 1000..1100;
@@ -117,6 +130,14 @@ fn evaluation_accuracy_is_at_least_97_percent_and_93_in_every_region() {
         assert!(region_accuracy(&o, t) >= 0.93, "{t}: {:.3}", region_accuracy(&o, t));
     }
     assert!(accuracy(&o) >= 0.97, "accuracy {:.3}", accuracy(&o));
+}
+
+/// A record that is one loading stage is not steady sliding (issue 11, defect a).
+#[test]
+fn one_loading_stage_is_undetermined_on_95_percent_of_the_evaluation_family() {
+    let share = loading_stage_accuracy(EVALUATION, &Thresholds::default());
+    println!("one loading stage: {:.1} % undetermined with more signal needed", 100.0 * share);
+    assert!(share >= 0.95, "{share:.3}");
 }
 
 #[test]
@@ -145,7 +166,7 @@ fn calibrate_thresholds() {
     let mut th = Thresholds::default();
     let score = |th: &Thresholds| {
         let o = outcomes(CALIBRATION, th);
-        let worst = TRUTHS.iter().map(|&t| region_accuracy(&o, t)).fold(1.0, f64::min);
+        let worst = TRUTHS.iter().map(|&t| region_accuracy(&o, t)).fold(loading_stage_accuracy(CALIBRATION, th), f64::min);
         // Lexicographic: the worst region first, the overall accuracy breaks ties.
         worst + 1e-3 * accuracy(&o)
     };
@@ -162,6 +183,7 @@ fn calibrate_thresholds() {
         ("main_spread_fraction", |t, v| t.main_spread_fraction = v, vec![0.0, 0.03, 0.05, 0.08, 0.12]),
         ("bend_consistency", |t, v| t.bend_consistency = v, vec![0.4, 0.6, 0.8]),
         ("steady_slip_to_noise", |t, v| t.steady_slip_to_noise = v, vec![3.0, 4.5, 6.0, 9.0]),
+        ("loading_trend", |t, v| t.loading_trend = v, vec![2.0, 3.0, 5.0, 10.0, 20.0]),
     ];
     // CALIBRATE_ONLY=a,b restricts the search to those thresholds (in the grid's order).
     let only: Option<Vec<String>> = std::env::var("CALIBRATE_ONLY").ok().map(|v| v.split(',').map(str::to_string).collect());
@@ -299,7 +321,7 @@ fn held_is_none_until_a_sure_label_and_resets_when_it_changes() {
 #[ignore = "diagnostic: --ignored --nocapture"]
 fn list_misclassified_calibration_signals() {
     let th = Thresholds::default();
-    for truth in TRUTHS {
+    for truth in TRUTHS.into_iter().chain([Region::Undetermined]) {
         let mut shown = 0;
         for seed in CALIBRATION {
             let l = generate(truth, seed);
@@ -307,8 +329,8 @@ fn list_misclassified_calibration_signals() {
             if r.region != truth && shown < 6 {
                 shown += 1;
                 println!(
-                    "{truth} seed {seed} [{}] n {} -> {} ({:.2}): {} | stationarity {:?} | acf {:?} cv {:?} spread {:?} curved {:?} bend {:?} fluct {:?} s/n {:?} main {} sec {} half {}",
-                    l.family, r.samples, r.region, r.confidence, r.reason, r.stationarity, r.autocorrelation.value, r.interval_cv.value, r.shape_spread.value,
+                    "{truth} seed {seed} [{}] n {} slips {} trend {:?} -> {} ({:.2}): {} | stationarity {:?} | acf {:?} cv {:?} spread {:?} curved {:?} bend {:?} fluct {:?} s/n {:?} main {} sec {} half {}",
+                    l.family, r.samples, r.slip_direction, r.loading_trend.value, r.region, r.confidence, r.reason, r.stationarity, r.autocorrelation.value, r.interval_cv.value, r.shape_spread.value,
                     r.curved_fraction.value, r.bend_consistency.value, r.fluctuation.value, r.slip_to_noise.value, r.events, r.secondary_events, r.filter_half_width
                 );
             }
@@ -370,6 +392,7 @@ impl Split for f64 {
 #[ignore = "diagnostic: --ignored --nocapture"]
 fn calibration_set_under_the_defaults() {
     print(&outcomes(CALIBRATION, &Thresholds::default()), "calibration set (seeds 0-59), defaults");
+    println!("one loading stage: {:.1} %", 100.0 * loading_stage_accuracy(CALIBRATION, &Thresholds::default()));
 }
 
 /// Per-cycle shape distances of one family signal (a diagnostic): DIAG=IV:11.

@@ -20,6 +20,8 @@
 //! Samples per cycle: 10–20 for the coarse periodic families (sine, sawtooth, harmonic form),
 //! 25–60 for coarse III, 30–300 otherwise. Half of all signals get recording artefacts (impulsive
 //! spikes, ADC quantisation, a linear drift, a weak mains line), each with probability ½.
+//! - **one loading stage** (truth `undetermined`, not one of the six outcomes): a ramp with no
+//!   slip, shorter than a cycle (its own test, not in the confusion table).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -146,9 +148,13 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
     // The mean force: stick-slip rides on a friction level of one to five amplitudes.
     let mut offset = amp * rng.gen_range(1.0..5.0);
     let per;
+    // What a drift artefact is measured against: the stick-slip's amplitude, or for steady
+    // sliding its fluctuation (a drift of the mean force itself by tens of per cent is a ramp, one
+    // loading stage, not steady sliding: issue 11, defect a).
+    let mut drift_scale = amp;
     match truth {
         Region::V => {
-            let kind = rng.gen_range(0..5);
+            let kind = rng.gen_range(0..6);
             let coarse = matches!(kind, 0 | 2 | 4) && rng.gen_bool(0.3);
             let (cycles, p) = cycles_and_spc(&mut rng, coarse);
             per = p;
@@ -180,6 +186,27 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
                             let u = k as f64 / l as f64;
                             v.push(amp * a.iter().enumerate().map(|(j, (c, ph))| c * (TAU * (j + 1) as f64 * u + ph).sin()).sum::<f64>());
                         }
+                    }
+                }
+                5 => {
+                    // The grains' force on a cover riding a washboard: the slip is a fast rise, the
+                    // loading a slow fall (the spring-force cycle upside down), with a shoulder in
+                    // the rise in every cycle or in some, and half of the time a ringing after it.
+                    family = "V washboard, fast rise and slow fall";
+                    let stick_frac = rng.gen_range(0.75..0.92);
+                    let every = rng.gen_bool(0.5);
+                    let (at, rebound) = (rng.gen_range(0.3..0.6), rng.gen_range(0.1..0.25));
+                    let ring = (rng.gen_range(0.1..0.3), rng.gen_range(0.03..0.06) * per);
+                    let ringing = rng.gen_bool(0.5) && ring.1 >= 4.0;
+                    let mut cycle = Vec::new();
+                    for _ in 0..cycles {
+                        let l = len(&mut rng);
+                        let stick = (l as f64 * stick_frac) as usize;
+                        let slip = (l - stick).max(2);
+                        let shoulder = (every || rng.gen_bool(0.5)).then(|| if every { (at, rebound, (0.04 * per) as usize + 1) } else { (at, 0.3 * rebound, (0.02 * per) as usize + 1) });
+                        cycle.clear();
+                        push_cycle(&mut cycle, 0.0, &Cycle { stick, slip, rise: amp, fall: amp, shoulder, ring: ringing.then_some(ring) });
+                        v.extend(cycle.iter().map(|y| -y));
                     }
                 }
                 _ => {
@@ -329,6 +356,7 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
             // Fluctuations of 0.5–5 % of the mean force, white or slightly correlated.
             offset = amp;
             let sd = amp * rng.gen_range(0.005..0.05);
+            drift_scale = 3.3 * sd;
             let rho: f64 = if rng.gen_bool(0.5) { rng.gen_range(0.0..0.8) } else { 0.0 };
             let mut y = 0.0;
             for _ in 0..n {
@@ -336,7 +364,28 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
                 v.push(y);
             }
         }
-        Region::Undetermined => unreachable!(),
+        Region::Undetermined => {
+            // One loading stage, shorter than a cycle (a spring still loading, no slip yet): a
+            // rise of one amplitude over the record from a level of 0–1 amplitudes, straight or
+            // with a rounded start (the cover starting to move), half of the time with a small
+            // decaying wiggle at the start (the spring's own oscillation dying out). Undetermined
+            // by the definitions: no cycle to judge, the record must be longer.
+            family = "undetermined: one loading stage";
+            per = rng.gen_range(30.0..300.0);
+            let n = (per * rng.gen_range(5.0..60.0)) as usize;
+            offset = amp * rng.gen_range(0.0..1.0);
+            // No drift artefact: on a ramp it only changes the slope (or cancels it).
+            drift_scale = 0.0;
+            let tau: f64 = if rng.gen_bool(0.5) { rng.gen_range(0.02..0.3) } else { 0.0 };
+            let rounded = |u: f64| if tau > 0.0 { u - tau * (1.0 - (-u / tau).exp()) } else { u };
+            let norm = rounded(1.0);
+            let wiggle = if rng.gen_bool(0.5) { rng.gen_range(0.005..0.05) } else { 0.0 };
+            let (decay, cycles) = (rng.gen_range(0.03..0.2), rng.gen_range(5.0..40.0));
+            for k in 0..n {
+                let u = k as f64 / n as f64;
+                v.push(amp * (rounded(u) / norm + wiggle * (-u / decay).exp() * (TAU * cycles * u).sin()));
+            }
+        }
     }
     let n = v.len();
     for y in &mut v {
@@ -356,8 +405,9 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
         }
     }
     if artefacts && rng.gen_bool(0.5) {
-        // Linear drift of 0.2–1 amplitude over the record.
-        let d = amp * rng.gen_range(0.2..1.0) * if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+        // Linear drift of 0.2–1 amplitude (for steady sliding, of the fluctuation's p5–p95 spread)
+        // over the record.
+        let d = drift_scale * rng.gen_range(0.2..1.0) * if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
         for (k, y) in v.iter_mut().enumerate() {
             *y += d * k as f64 / n as f64;
         }
