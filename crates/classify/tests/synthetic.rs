@@ -393,6 +393,11 @@ impl Split for f64 {
 fn calibration_set_under_the_defaults() {
     print(&outcomes(CALIBRATION, &Thresholds::default()), "calibration set (seeds 0-59), defaults");
     println!("one loading stage: {:.1} %", 100.0 * loading_stage_accuracy(CALIBRATION, &Thresholds::default()));
+    // How far the six outcomes' trends stay below the loading-stage threshold.
+    for truth in TRUTHS {
+        let most = CALIBRATION.map(|seed| classify(&generate(truth, seed).signal, &Thresholds::default()).loading_trend.value.unwrap_or(0.0)).fold(0.0, f64::max);
+        println!("{truth}: largest loading trend {most:.2}");
+    }
 }
 
 /// Per-cycle shape distances of one family signal (a diagnostic): DIAG=IV:11.
