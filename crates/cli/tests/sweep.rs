@@ -60,15 +60,18 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// Adaptive ensembles: 2 seeds per cell, up to 4 while undecided.
+const ENSEMBLE: [&str; 4] = ["--seeds", "2", "--max-seeds", "4"];
+
 #[test]
 fn diagram_bytes_do_not_depend_on_jobs_or_shards() {
     let dir = tmp("jobs");
     let sweep = tiny(&dir, "tiny");
     let one = dir.join("one");
     let two = dir.join("two");
-    let o = run_sweep(&sweep, &one, &["--jobs", "1"]);
+    let o = run_sweep(&sweep, &one, &[&ENSEMBLE[..], &["--jobs", "1"]].concat());
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = run_sweep(&sweep, &two, &["--jobs", "2"]);
+    let o = run_sweep(&sweep, &two, &[&ENSEMBLE[..], &["--jobs", "2"]].concat());
     assert!(o.status.success(), "{}", stderr(&o));
     let a = std::fs::read(one.join("diagram.json")).unwrap();
     assert_eq!(a, std::fs::read(two.join("diagram.json")).unwrap());
@@ -76,21 +79,34 @@ fn diagram_bytes_do_not_depend_on_jobs_or_shards() {
     let cells = d["cells"].as_array().unwrap();
     assert_eq!(cells.len(), 6);
     assert!(cells.iter().any(|c| c["kc"] == "inf"));
+    let mut grown = 0;
     for c in cells {
         let r = c["region"].as_str().unwrap();
-        assert!(["I", "II", "III", "IV", "V", "steady", "undetermined"].contains(&r));
-        assert!(c["confidence"].is_number() && c["region_spring"].is_string());
+        assert!(["I", "II", "III", "IV", "V", "steady", "undetermined", "mixed"].contains(&r));
+        assert!(c["agreement"].is_number() && c["region_spring"].is_string() && c["region_grains"].is_string());
+        // Seeds 1, 2, … in order; more than 2 only when the first two disagreed or 2 of 2 did
+        // not decide (they never do at z = 1.645), never more than 4.
+        let seeds: Vec<u64> = c["seeds"].as_array().unwrap().iter().map(|s| s["seed"].as_u64().unwrap()).collect();
+        assert_eq!(seeds, (1..=seeds.len() as u64).collect::<Vec<_>>());
+        assert!((3..=4).contains(&seeds.len()), "{c}");
+        assert_eq!(c["seeds_run"].as_u64().unwrap() as usize, seeds.len());
+        let labels: Vec<&str> = c["seeds"].as_array().unwrap().iter().map(|s| s["region"].as_str().unwrap()).collect();
+        // 4 seeds exactly when the first 3 were not unanimous (2 of 3 does not decide).
+        assert_eq!(seeds.len() == 4, !(labels[0] == labels[1] && labels[1] == labels[2]), "{c}");
+        grown += usize::from(seeds.len() == 4);
     }
+    eprintln!("{grown} of 6 cells grew to 4 seeds");
     // Three shards, merged: the same bytes.
     let mut shard_dirs = Vec::new();
     for k in 0..3 {
         let s = dir.join(format!("shard{k}"));
-        let o = run_sweep(&sweep, &s, &["--shard", &format!("{k}/3"), "--jobs", "1"]);
+        let o = run_sweep(&sweep, &s, &[&ENSEMBLE[..], &["--shard", &format!("{k}/3"), "--jobs", "1"]].concat());
         assert!(o.status.success(), "{}", stderr(&o));
         shard_dirs.push(s.display().to_string());
     }
     let merged = dir.join("merged");
     let mut args = vec!["merge", "--out", merged.to_str().unwrap(), "--sweep", sweep.to_str().unwrap()];
+    args.extend(ENSEMBLE);
     args.extend(shard_dirs.iter().map(String::as_str));
     let o = slipmap(&args);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -109,7 +125,7 @@ fn diagram_bytes_do_not_depend_on_jobs_or_shards() {
     assert!(stderr(&o).contains("missing from the shards"), "{}", stderr(&o));
     // A rerun skips every finished cell and changes nothing.
     let t = Instant::now();
-    let o = run_sweep(&sweep, &two, &["--jobs", "2"]);
+    let o = run_sweep(&sweep, &two, &[&ENSEMBLE[..], &["--jobs", "2"]].concat());
     assert!(o.status.success());
     assert!(t.elapsed() < Duration::from_secs(10));
     assert_eq!(a, std::fs::read(two.join("diagram.json")).unwrap());
@@ -136,7 +152,7 @@ fn kill_9_at_any_moment_then_rerun_equals_an_uninterrupted_run() {
         if round == 1 {
             std::fs::create_dir_all(out.join("cells")).unwrap();
             let d: serde_json::Value = serde_json::from_slice(&want).unwrap();
-            let h = d["cells"][0]["hash"].as_str().unwrap();
+            let h = d["cells"][0]["seeds"][0]["hash"].as_str().unwrap();
             std::fs::write(out.join("cells").join(format!("{h}.json")), b"{\"hash\": \"trunc").unwrap();
         }
         let o = run_sweep(&sweep, &out, &["--jobs", "2"]);
@@ -196,7 +212,32 @@ fn diff_reports_changed_regions_and_exits_3() {
     assert_eq!(o.status.code(), Some(3));
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(r.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["changed"].as_array().unwrap().len(), 1);
+    assert_eq!((report["compared"].as_u64(), report["agree"].as_u64()), (Some(2), Some(1)));
     assert!(std::fs::read_to_string(r.join("report.md")).unwrap().contains("1 cell(s) changed region"));
+    assert!(std::fs::read_to_string(r.join("report.md")).unwrap().contains("majorities agree in 1 of 2 cells (50 %"));
+
+    // Disjoint seed sets: seeds 1…3 against 11…13, on the same grid.
+    let s1 = dir.join("s1");
+    let s2 = dir.join("s2");
+    assert!(run_sweep(&sweep, &s1, &["--rates", "50", "--seeds", "3"]).status.success());
+    assert!(run_sweep(&sweep, &s2, &["--rates", "50", "--seeds", "3", "--seed-base", "10"]).status.success());
+    let d2: serde_json::Value = serde_json::from_slice(&std::fs::read(s2.join("diagram.json")).unwrap()).unwrap();
+    let seeds: Vec<u64> = d2["cells"][0]["seeds"].as_array().unwrap().iter().map(|s| s["seed"].as_u64().unwrap()).collect();
+    assert_eq!(seeds, vec![11, 12, 13]);
+    let r = dir.join("r2");
+    let o = slipmap(&["diff", s1.to_str().unwrap(), s2.to_str().unwrap(), "--out", r.to_str().unwrap()]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&std::fs::read(r.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["seeds_disjoint"], true);
+    let (agree, changed) = (report["agree"].as_u64().unwrap(), report["changed"].as_array().unwrap().len() as u64);
+    assert_eq!(agree + changed, 2);
+    assert_eq!(o.status.code() == Some(3), changed > 0);
+    // Another grid: refused, naming the points only one of them has.
+    let g = dir.join("g");
+    assert!(run_sweep(&sweep, &g, &["--rates", "20"]).status.success());
+    let o = slipmap(&["diff", a.to_str().unwrap(), g.to_str().unwrap(), "--out", dir.join("r3").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("different grids") && stderr(&o).contains("K_c 10 / 50 d/s") && stderr(&o).contains("K_c inf / 20 d/s"), "{}", stderr(&o));
 }
 
 #[test]

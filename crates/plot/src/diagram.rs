@@ -9,7 +9,7 @@ use slipmap_classify::Region;
 use slipmap_engine::Stiffness;
 
 use crate::axes::{linear_tick_label, log_ticks, tick_label};
-use slipmap_sweep::{Diagram, DiagramCell, RunStatus, SignalChoice};
+use slipmap_sweep::{CellRegion, Diagram, DiagramCell, RunStatus, SeedLabel, SignalChoice};
 
 use crate::PlotError;
 use plotters::coord::combinators::BindKeyPoints;
@@ -54,21 +54,47 @@ pub fn series_rate(kc: f64, kd: f64, m: f64) -> f64 {
     (ke / m).sqrt() / (2.0 * std::f64::consts::PI)
 }
 
-fn marker<DB: DrawingBackend>(region: Region, failed: bool, p: (i32, i32)) -> DynElement<'static, DB, (i32, i32)> {
-    let col = colour(region);
+/// Marker size for a cell whose majority has share `agreement`: full (1) when every seed agrees,
+/// down to 0.3 at one half, so a split ensemble reads as a small marker.
+pub fn agreement_scale(agreement: f64) -> f64 {
+    0.3 + 0.7 * ((agreement - 0.5) / 0.5).clamp(0.0, 1.0)
+}
+
+fn marker<DB: DrawingBackend>(region: CellRegion, failed: bool, p: (i32, i32), scale: f64) -> DynElement<'static, DB, (i32, i32)> {
+    let z = |r: f64| ((r * scale).round() as i32).max(2);
     if failed {
         return Cross::new(p, 6, BLACK.stroke_width(2)).into_dyn();
     }
+    let region = match region {
+        // No region has most seeds: an open black square, always full size.
+        CellRegion::Mixed => {
+            return Rectangle::new([(p.0 - 8, p.1 - 8), (p.0 + 8, p.1 + 8)], BLACK.stroke_width(2)).into_dyn();
+        }
+        CellRegion::Region(r) => r,
+    };
+    let col = colour(region);
     match region {
-        Region::I => Circle::new(p, 9, col.filled()).into_dyn(),
-        Region::II => TriangleMarker::new(p, 10, col.filled()).into_dyn(),
-        Region::III => Cross::new(p, 9, col.stroke_width(4)).into_dyn(),
-        Region::IV => Rectangle::new([(p.0 - 8, p.1 - 8), (p.0 + 8, p.1 + 8)], col.filled()).into_dyn(),
-        Region::V => Circle::new(p, 9, col.stroke_width(3)).into_dyn(),
+        Region::I => Circle::new(p, z(9.0), col.filled()).into_dyn(),
+        Region::II => TriangleMarker::new(p, z(10.0), col.filled()).into_dyn(),
+        Region::III => Cross::new(p, z(9.0), col.stroke_width(4)).into_dyn(),
+        Region::IV => {
+            let h = z(8.0);
+            Rectangle::new([(p.0 - h, p.1 - h), (p.0 + h, p.1 + h)], col.filled()).into_dyn()
+        }
+        Region::V => Circle::new(p, z(9.0), col.stroke_width(3)).into_dyn(),
         // Steady sliding (no stick-slip): an open diamond.
-        Region::Steady => PathElement::new(vec![(p.0, p.1 - 10), (p.0 + 10, p.1), (p.0, p.1 + 10), (p.0 - 10, p.1), (p.0, p.1 - 10)], col.stroke_width(3)).into_dyn(),
-        Region::Undetermined => Circle::new(p, 4, col.filled()).into_dyn(),
+        Region::Steady => {
+            let h = z(10.0);
+            PathElement::new(vec![(p.0, p.1 - h), (p.0 + h, p.1), (p.0, p.1 + h), (p.0 - h, p.1), (p.0, p.1 - h)], col.stroke_width(3)).into_dyn()
+        }
+        Region::Undetermined => Circle::new(p, z(4.0), col.filled()).into_dyn(),
     }
+}
+
+/// The second, small marker: a black dot above right of a cell whose majority is undecided (it
+/// ran to its cap of seeds without the Wilson bound deciding).
+fn undecided_dot<DB: DrawingBackend>(p: (i32, i32)) -> DynElement<'static, DB, (i32, i32)> {
+    Circle::new((p.0 + 11, p.1 - 11), 3, BLACK.filled()).into_dyn()
 }
 
 fn draw_diagram<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, d: &Diagram, overlay: Option<f64>) -> Result<(), PlotError>
@@ -121,60 +147,72 @@ where
     }
     for c in &d.cells {
         let y = kc_y(c.kc);
-        let failed = c.status != RunStatus::Ok;
         let p = chart.backend_coord(&(c.rate, y));
-        left.draw(&marker::<DB>(c.region, failed, p)).map_err(e)?;
+        left.draw(&marker::<DB>(c.region, c.all_failed(), p, agreement_scale(c.agreement))).map_err(e)?;
+        if !c.decided && c.seeds_run > 1 {
+            left.draw(&undecided_dot::<DB>(p)).map_err(e)?;
+        }
     }
-    // Legend beside the chart.
-    let mut rows: Vec<(Region, bool, String)> = [Region::I, Region::II, Region::III, Region::IV, Region::V]
+    // Legend beside the chart: the regions, then what size and the dot mean.
+    let reg = CellRegion::Region;
+    let mut rows: Vec<(CellRegion, bool, f64, String)> = [Region::I, Region::II, Region::III, Region::IV, Region::V]
         .into_iter()
-        .map(|r| (r, false, format!("region {r}")))
+        .map(|r| (reg(r), false, 1.0, format!("region {r}")))
         .collect();
-    rows.push((Region::Steady, false, "steady sliding".into()));
-    rows.push((Region::Undetermined, false, "undetermined (short or coarse)".into()));
-    rows.push((Region::Undetermined, true, "stopped: overlap > d/4".into()));
-    for (k, (r, failed, label)) in rows.iter().enumerate() {
-        let y = 80 + 32 * k as i32;
-        right.draw(&marker::<DB>(*r, *failed, (20, y))).map_err(e)?;
-        right.draw(&Text::new(label.clone(), (40, y - 8), ("sans-serif", 15))).map_err(e)?;
+    rows.push((reg(Region::Steady), false, 1.0, "steady sliding".into()));
+    rows.push((CellRegion::Mixed, false, 1.0, format!("mixed: no region > {:.0} % of seeds", 100.0 * d.ensemble.majority_above)));
+    rows.push((reg(Region::Undetermined), false, 1.0, "undetermined (short or coarse)".into()));
+    rows.push((reg(Region::Undetermined), true, 1.0, "stopped: overlap > d/4".into()));
+    for a in [1.0, 0.8, 0.6] {
+        rows.push((reg(Region::II), false, a, format!("majority of {:.0} % of seeds", 100.0 * a)));
     }
+    for (k, (r, failed, scale, label)) in rows.iter().enumerate() {
+        let y = 60 + 28 * k as i32;
+        right.draw(&marker::<DB>(*r, *failed, (20, y), agreement_scale(*scale))).map_err(e)?;
+        right.draw(&Text::new(label.clone(), (40, y - 8), ("sans-serif", 14))).map_err(e)?;
+    }
+    let y = 60 + 28 * rows.len() as i32;
+    right.draw(&undecided_dot::<DB>((9, y + 11))).map_err(e)?;
+    right.draw(&Text::new(format!("undecided at the cap ({} seeds)", d.ensemble.cap), (40, y - 8), ("sans-serif", 14))).map_err(e)?;
+    rows.push((reg(Region::Undetermined), false, 1.0, String::new()));
     if overlay.is_some() {
         // The overlay's two lines have legend rows too.
-        let y = 80 + 32 * rows.len() as i32;
+        let y = 60 + 28 * rows.len() as i32;
         right.draw(&PathElement::new(vec![(8, y), (34, y)], BLACK.mix(0.6).stroke_width(1))).map_err(e)?;
         right.draw(&Text::new("K_c = K_d (springs in series)".to_string(), (40, y - 8), ("sans-serif", 13))).map_err(e)?;
         right.draw(&PathElement::new(vec![(8, y + 24), (34, y + 24)], BLACK.stroke_width(1))).map_err(e)?;
         right.draw(&Text::new("V/d = √(K_e/M)/2π, where in range".to_string(), (40, y + 16), ("sans-serif", 13))).map_err(e)?;
-        rows.push((Region::Undetermined, false, String::new()));
+        rows.push((reg(Region::Undetermined), false, 1.0, String::new()));
     }
     let n = |f: &dyn Fn(&DiagramCell) -> bool| d.cells.iter().filter(|c| f(c)).count();
+    let runs: Vec<&SeedLabel> = d.cells.iter().flat_map(|c| &c.seeds).collect();
+    let e_ = &d.ensemble;
     let notes = [
-        format!("{} cells", d.cells.len()),
-        format!("{} stopped early (label held)", n(&|c| c.stopped_early)),
-        format!("{} stopped by the guard", n(&|c| c.status != RunStatus::Ok)),
+        format!("{} cells, {} seed runs", d.cells.len(), runs.len()),
+        format!("seeds {}… ({} per cell, up to {})", e_.seed(0), e_.first, e_.cap),
+        format!("{} cells undecided, {} mixed", n(&|c| !c.decided && c.seeds_run > 1), n(&|c| c.region == CellRegion::Mixed)),
+        format!("{} runs stopped early, {} by the guard", runs.iter().filter(|s| s.stopped_early).count(), runs.iter().filter(|s| s.status != RunStatus::Ok).count()),
         "∞ = constant velocity".to_string(),
     ];
     for (k, t) in notes.iter().enumerate() {
-        right.draw(&Text::new(t.clone(), (10, 80 + 32 * rows.len() as i32 + 20 + 22 * k as i32), ("sans-serif", 13))).map_err(e)?;
+        right.draw(&Text::new(t.clone(), (10, 60 + 28 * rows.len() as i32 + 16 + 20 * k as i32), ("sans-serif", 13))).map_err(e)?;
     }
     Ok(())
 }
 
-/// Draw `DIR/<stem>.png` and `.svg`. With several seeds a cell shows the first seed's region
-/// (all seeds are in diagram.json).
+/// Draw `DIR/<stem>.png` and `.svg`: each cell's majority region, sized by its agreement.
 pub fn plot_diagram(d: &Diagram, out_stem: &Path, overlay: Option<f64>) -> Result<(), PlotError> {
-    let mut first = d.clone();
-    first.cells.retain(|c| c.seed == d.cells.iter().map(|c| c.seed).min().unwrap_or(1));
+    let first = d;
     let png = out_stem.with_extension("png");
     let svg = out_stem.with_extension("svg");
     {
         let root = BitMapBackend::new(&png, (1200, 700)).into_drawing_area();
-        draw_diagram(&root, &first, overlay)?;
+        draw_diagram(&root, first, overlay)?;
         root.present().map_err(crate::drawing_error)?;
     }
     {
         let root = SVGBackend::new(&svg, (1200, 700)).into_drawing_area();
-        draw_diagram(&root, &first, overlay)?;
+        draw_diagram(&root, first, overlay)?;
         root.present().map_err(crate::drawing_error)?;
     }
     Ok(())

@@ -1,10 +1,15 @@
 //! The paper's text claims C1–C7 about figures 1–4 (PHYSICS.md §7), checked against our diagrams.
 //! A claim is "held", "not held", or "not testable" when the cells it needs are undetermined.
+//!
+//! A cell's region is its ensemble's majority (`slipmap_sweep::ensemble`). A `mixed` cell (no
+//! region above half its seeds) shows no region: it neither supplies nor contradicts a region's
+//! presence or absence (C1–C6), and it fails C7, which asks every cell of its zone to be IV or V.
+//! It does count as determined for "testable".
 
 use slipmap_classify::Region;
 use slipmap_engine::Stiffness;
 
-use slipmap_sweep::{Diagram, DiagramCell};
+use slipmap_sweep::{CellRegion, Diagram, DiagramCell};
 
 fn fig<'a>(ds: &'a [Diagram], name: &str) -> Option<&'a Diagram> {
     ds.iter().find(|d| d.sweep == name)
@@ -24,6 +29,10 @@ fn counts(d: &Diagram) -> String {
         if n > 0 {
             s.push(format!("{n}×{r}"));
         }
+    }
+    let mixed = d.cells.iter().filter(|c| c.region == CellRegion::Mixed).count();
+    if mixed > 0 {
+        s.push(format!("{mixed}×mixed"));
     }
     s.join(" ")
 }
@@ -119,7 +128,7 @@ pub fn table(ds: &[Diagram]) -> String {
         for d in ds {
             let hi: Vec<&DiagramCell> = d.cells.iter().filter(|c| c.kc == Stiffness::Finite(1.0) && c.rate >= 100.0).collect();
             testable |= hi.iter().any(|c| c.region != Region::Undetermined);
-            ok &= !hi.is_empty() && hi.iter().all(|c| matches!(c.region, Region::IV | Region::V));
+            ok &= !hi.is_empty() && hi.iter().all(|c| c.region == Region::IV || c.region == Region::V);
             notes.push(format!("{}: {}", d.sweep, hi.iter().map(|c| c.region.name()).collect::<Vec<_>>().join(" ")));
         }
         rows.push((
@@ -133,7 +142,7 @@ pub fn table(ds: &[Diagram]) -> String {
     for (c, text, v, notes) in rows {
         s += &format!("| {c} | {text} | **{v}** | {notes} |\n");
     }
-    s += "\nRegion counts per figure: ";
+    s += "\nA cell's region is the majority of its seeds; a mixed cell (no region above half of them) shows no region: it neither supplies nor contradicts C1–C6 and fails C7.\n\nRegion counts per figure: ";
     s += &ds.iter().map(|d| format!("{}: {}", d.sweep, counts(d))).collect::<Vec<_>>().join("; ");
     s += "\n";
     s

@@ -300,7 +300,7 @@ fn long_runs(a: &StoppingOptions, tell: &dyn Fn(&str), progress: &dyn Progress) 
             kc: Some(pairs.iter().map(|p| kc(p.0)).collect()),
             rates: Some(pairs.iter().map(|p| p.1).collect()),
             seeds: Some(a.seeds),
-            signal: None,
+            ..GridOverride::default()
         };
         let plan = SweepPlan::new(file, name, "stopping-study", &ov).map_err(slipmap_sweep::Error::from)?;
         let cells: Vec<&Cell> = plan.cells.iter().filter(|c| pairs.iter().any(|p| kc(p.0) == c.kc && p.1 == c.rate)).collect();

@@ -1,6 +1,6 @@
-//! The diagram: a sweep's cells in canonical order, each with its region, as `diagram.json`.
+//! The diagram: a sweep's cells in canonical order, each an ensemble of seeds with its majority
+//! region, as `diagram.json`.
 
-use std::collections::HashMap;
 use std::fs;
 use std::path::Path;
 
@@ -12,7 +12,9 @@ use crate::cell::{kc_serde, CellRecord};
 use crate::error::{Error, IoPath, Result};
 use crate::key::{ClassifierId, Labeller};
 use crate::cell::RunStatus;
-use crate::sweep_plan::{SignalChoice, SweepPlan, CELL_RULES};
+use crate::ensemble::{CellRegion, EnsembleRule, Tally};
+use crate::runner::Ensemble;
+use crate::sweep_plan::{point_order, Point, SignalChoice, SweepPlan, CELL_RULES};
 
 /// `diagram.json`: the machine-readable diagram. Holds no wall times, so it is identical byte for
 /// byte whatever the thread count, shard split or interruption.
@@ -27,27 +29,106 @@ pub struct Diagram {
     pub cell_rules: String,
     /// The classifier that labelled every cell: its version and the digest of its thresholds.
     pub classifier: ClassifierId,
+    /// How many seeds a cell runs and when it adds one (crate::ensemble).
+    pub ensemble: EnsembleRule,
+    /// One cell per (K_c, rate), in canonical order (K_c, ∞ last, then rate).
     pub cells: Vec<DiagramCell>,
 }
 
+/// A diagram cell: one (K_c, rate) and its ensemble of seeds.
 #[derive(Serialize, Deserialize, Clone, Debug)]
 pub struct DiagramCell {
     #[serde(with = "kc_serde")]
     pub kc: Stiffness,
+    /// Shear rate V/d (d/s).
     pub rate: f64,
+    /// Added by boundary refinement (`--refine`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub refined: bool,
+    /// The majority of the diagram's signal over the seeds, or `mixed` (crate::ensemble).
+    pub region: CellRegion,
+    /// The majority's share of the seeds (the most frequent label's share when mixed).
+    pub agreement: f64,
+    /// Whether the majority is decided by the Wilson rule (else the cell ran to its cap).
+    pub decided: bool,
+    /// Seeds the cell needed (its ensemble's size).
+    pub seeds_run: usize,
+    /// The majority and agreement of each force.
+    pub region_grains: CellRegion,
+    pub agreement_grains: f64,
+    pub region_spring: CellRegion,
+    pub agreement_spring: f64,
+    /// The seeds in order: their labels and how their runs went.
+    pub seeds: Vec<SeedLabel>,
+}
+
+/// One seed of a diagram cell.
+#[derive(Serialize, Deserialize, Clone, Debug)]
+pub struct SeedLabel {
     pub seed: u64,
+    /// The diagram's signal's region and confidence.
     pub region: Region,
     pub confidence: f64,
     pub region_grains: Region,
-    pub region_spring: Region,
     pub confidence_grains: f64,
+    pub region_spring: Region,
     pub confidence_spring: f64,
     pub status: RunStatus,
     pub sim_time_s: f64,
     pub discarded_s: f64,
     pub stopped_early: bool,
     pub cover_drift_d: f64,
+    /// The cell record's name in the store (`cells/<hash>.json`).
     pub hash: String,
+}
+
+impl DiagramCell {
+    /// The cell of one point's ensemble, classified by `signal`.
+    pub fn of(point: &Point, records: &[CellRecord], signal: SignalChoice, rule: &EnsembleRule) -> DiagramCell {
+        let labels = |s: SignalChoice| records.iter().map(|r| r.region(s).0).collect::<Vec<_>>();
+        let main = Tally::of(&labels(signal));
+        let grains = Tally::of(&labels(SignalChoice::Grains));
+        let spring = Tally::of(&labels(SignalChoice::Spring));
+        DiagramCell {
+            kc: point.kc,
+            rate: point.rate,
+            refined: point.refined,
+            region: main.region(),
+            agreement: main.share(),
+            decided: main.decided(rule.wilson_z),
+            seeds_run: records.len(),
+            region_grains: grains.region(),
+            agreement_grains: grains.share(),
+            region_spring: spring.region(),
+            agreement_spring: spring.share(),
+            seeds: records
+                .iter()
+                .map(|r| {
+                    let (region, confidence) = r.region(signal);
+                    SeedLabel {
+                        seed: r.seed,
+                        region,
+                        confidence,
+                        region_grains: r.region_grains,
+                        confidence_grains: r.confidence_grains,
+                        region_spring: r.region_spring,
+                        confidence_spring: r.confidence_spring,
+                        status: r.status,
+                        sim_time_s: r.sim_time_s,
+                        discarded_s: r.discarded_s,
+                        stopped_early: r.stopped_early,
+                        cover_drift_d: r.cover_drift_d,
+                        hash: r.hash.clone(),
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// Whether every seed's run ended by the guard (drawn as a cross).
+    pub fn all_failed(&self) -> bool {
+        !self.seeds.is_empty() && self.seeds.iter().all(|s| s.status != RunStatus::Ok)
+    }
 }
 
 /// What a diagram says about its sweep, besides its cells.
@@ -57,6 +138,7 @@ pub struct DiagramHead {
     pub fidelity: String,
     pub signal: SignalChoice,
     pub classifier: ClassifierId,
+    pub ensemble: EnsembleRule,
 }
 
 impl DiagramHead {
@@ -68,44 +150,21 @@ impl DiagramHead {
             fidelity: plan.fidelity_name.clone(),
             signal: plan.signal,
             classifier: labeller.id(),
+            ensemble: plan.ensemble,
         }
     }
 }
 
-/// The diagram of a sweep's `records`, labelled by `labeller`.
-pub fn diagram(plan: &SweepPlan, records: &[CellRecord], labeller: &Labeller) -> Diagram {
-    let head = DiagramHead::of(plan, labeller);
-    let order: Vec<String> = plan.cells.iter().map(|c| c.hash.clone()).collect();
-    diagram_from(head, &order, records)
+/// The diagram of a sweep's `ensembles`, labelled by `labeller`.
+pub fn diagram(plan: &SweepPlan, ensembles: &[Ensemble], labeller: &Labeller) -> Diagram {
+    diagram_from(DiagramHead::of(plan, labeller), ensembles)
 }
 
-/// The diagram of `records` in the canonical cell order `order` (hashes).
-pub fn diagram_from(head: DiagramHead, order: &[String], records: &[CellRecord]) -> Diagram {
-    let by_hash: HashMap<&str, &CellRecord> = records.iter().map(|r| (r.hash.as_str(), r)).collect();
-    let cells = order
-        .iter()
-        .filter_map(|h| by_hash.get(h.as_str()))
-        .map(|r| {
-            let (region, confidence) = r.region(head.signal);
-            DiagramCell {
-                kc: r.kc,
-                rate: r.rate,
-                seed: r.seed,
-                region,
-                confidence,
-                region_grains: r.region_grains,
-                region_spring: r.region_spring,
-                confidence_grains: r.confidence_grains,
-                confidence_spring: r.confidence_spring,
-                status: r.status,
-                sim_time_s: r.sim_time_s,
-                discarded_s: r.discarded_s,
-                stopped_early: r.stopped_early,
-                cover_drift_d: r.cover_drift_d,
-                hash: r.hash.clone(),
-            }
-        })
-        .collect();
+/// The diagram of `ensembles`, in canonical point order whatever the order given.
+pub fn diagram_from(head: DiagramHead, ensembles: &[Ensemble]) -> Diagram {
+    let mut sorted: Vec<&Ensemble> = ensembles.iter().collect();
+    sorted.sort_by(|a, b| point_order(&a.point).partial_cmp(&point_order(&b.point)).unwrap_or(std::cmp::Ordering::Equal));
+    let cells = sorted.iter().map(|e| DiagramCell::of(&e.point, &e.records, head.signal, &head.ensemble)).collect();
     Diagram {
         sweep: head.sweep,
         title: head.title,
@@ -114,8 +173,21 @@ pub fn diagram_from(head: DiagramHead, order: &[String], records: &[CellRecord])
         engine_version: slipmap_engine::ENGINE_VERSION.into(),
         cell_rules: CELL_RULES.into(),
         classifier: head.classifier,
+        ensemble: head.ensemble,
         cells,
     }
+}
+
+/// A point's ensemble from stored cells, grown as the runner grows it: `hashes` are its cells for
+/// seeds B+1 … B+cap, `load` reads one (labelled by the current classifier). Err names the first
+/// cell the rule needs that `load` does not have.
+pub fn ensemble_from_store(point: &Point, hashes: &[String], rule: &EnsembleRule, signal: SignalChoice, mut load: impl FnMut(&str) -> Option<CellRecord>) -> Result<Ensemble, String> {
+    let mut e = Ensemble { point: *point, records: Vec::new() };
+    while rule.wants_more(&e.labels(signal)) {
+        let Some(h) = hashes.get(e.records.len()) else { break };
+        e.records.push(load(h).ok_or_else(|| h.clone())?);
+    }
+    Ok(e)
 }
 
 pub fn write_diagram(dir: &Path, d: &Diagram) -> Result<()> {

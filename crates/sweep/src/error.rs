@@ -32,9 +32,10 @@ pub enum Error {
     /// One cell failed; `source` says how.
     #[error("cell K_c = {kc}, rate = {rate} d/s, seed {seed}")]
     Cell { kc: String, rate: f64, seed: u64, #[source] source: Box<Error> },
-    /// A folder to relabel whose plan names cells it does not hold (or holds from another engine).
-    #[error("{}: {missing} of {cells} cell(s) of its plan.json are missing or from another engine version: rerun the sweep (it relabels as it goes)", dir.display())]
-    Incomplete { dir: PathBuf, missing: usize, cells: usize },
+    /// A folder whose plan needs cells it does not hold (or holds from another engine), e.g. a seed
+    /// that new labels make an ensemble want.
+    #[error("{}: the ensembles of {missing} of {points} point(s) of its plan.json need cells that are missing or from another engine version: rerun the sweep (it relabels as it goes and runs only the missing seeds)", dir.display())]
+    Incomplete { dir: PathBuf, missing: usize, points: usize },
     #[error("cell {0} missing after the run")]
     MissingAfterRun(String),
     #[error("cannot start the worker threads: {0}")]

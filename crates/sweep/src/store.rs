@@ -15,7 +15,10 @@ use crate::error::{Error, IoPath, Result};
 use crate::key::Labeller;
 use serde::{Deserialize, Serialize};
 
-use crate::sweep_plan::{Fidelity, SignalChoice, SweepPlan, CELL_RULES};
+use crate::diagram::ensemble_from_store;
+use crate::ensemble::EnsembleRule;
+use crate::runner::Ensemble;
+use crate::sweep_plan::{Fidelity, Point, SignalChoice, SweepPlan, CELL_RULES};
 
 /// Where a sweep writes.
 #[derive(Clone, Debug)]
@@ -68,6 +71,16 @@ impl Store {
         rec.relabel(&bytes, labeller);
         crate::atomic::write_json(&self.cell_json(&rec.hash), rec, "a cell record")?;
         Ok(true)
+    }
+
+    /// Relabel `rec` from its stored signal with `labeller` unless its labels already are
+    /// `labeller`'s, without writing anything (a shard being merged stays as it is).
+    pub fn label_in_memory(&self, rec: &mut CellRecord, labeller: &Labeller) -> Result<()> {
+        if rec.key.label.classifier != labeller.id() {
+            let csv = self.cell_csv(&rec.hash);
+            rec.relabel(&fs::read(&csv).reading(&csv)?, labeller);
+        }
+        Ok(())
     }
 
     /// Check (or claim) the output folder for this sweep: a folder holding another sweep is refused.
@@ -133,16 +146,18 @@ impl Packings {
     }
 }
 
-/// `DIR/plan.json`: the cell list of a (shard of a) sweep, for `merge`. Fields in alphabetical
-/// order, as the file has always been written.
+/// `DIR/plan.json`: the points of a (shard of a) sweep and the cells their ensembles may run, for
+/// `merge` and `relabel`. Fields in alphabetical order.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlanFile {
-    /// Hashes of every cell of the whole sweep, in canonical order.
-    pub all_cells: Vec<String>,
+    /// How many seeds a cell runs and when it adds one.
+    pub ensemble: EnsembleRule,
     pub fidelity: String,
     /// The fidelity's settings (absent in a merged folder's plan.json).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fidelity_settings: Option<Fidelity>,
+    /// Every point of the whole sweep (refined ones too), in canonical order.
+    pub points: Vec<PlanPoint>,
     /// `K/N` of a shard; none for a whole sweep.
     pub shard: Option<String>,
     pub signal: SignalChoice,
@@ -150,18 +165,28 @@ pub struct PlanFile {
     pub title: String,
 }
 
+/// A point of plan.json: the hashes of its cells for seeds B+1 … B+cap.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanPoint {
+    #[serde(flatten)]
+    pub point: Point,
+    pub seed_cells: Vec<String>,
+}
+
 impl PlanFile {
     /// The plan.json of `plan` (or of its shard `k` of `n`).
-    pub fn of(plan: &SweepPlan, shard: Option<(usize, usize)>) -> PlanFile {
-        PlanFile {
-            all_cells: plan.cells.iter().map(|c| c.hash.clone()).collect(),
+    pub fn of(plan: &SweepPlan, shard: Option<(usize, usize)>) -> Result<PlanFile> {
+        let points = plan.points.iter().map(|p| Ok(PlanPoint { point: *p, seed_cells: plan.seed_hashes(p)? })).collect::<Result<_>>()?;
+        Ok(PlanFile {
+            ensemble: plan.ensemble,
             fidelity: plan.fidelity_name.clone(),
             fidelity_settings: Some(plan.fidelity.clone()),
+            points,
             shard: shard.map(|(k, n)| format!("{k}/{n}")),
             signal: plan.signal,
             sweep: plan.file.name.clone(),
             title: plan.file.title.clone(),
-        }
+        })
     }
 
     pub fn path(store: &Store) -> PathBuf {
@@ -175,7 +200,37 @@ impl PlanFile {
     pub fn read(store: &Store) -> Result<PlanFile> {
         let p = PlanFile::path(store);
         let bytes = fs::read(&p).reading(&p)?;
-        serde_json::from_slice(&bytes).map_err(|source| Error::NotJson { path: p, what: "a sweep's plan.json", source })
+        serde_json::from_slice(&bytes).map_err(|source| Error::NotJson { path: p, what: "a sweep's plan.json (one from before ensembles is not: rerun the sweep)", source })
+    }
+
+    /// What a diagram of this plan, labelled by `labeller`, says besides its cells.
+    pub fn head(&self, labeller: &Labeller) -> DiagramHead {
+        DiagramHead {
+            sweep: self.sweep.clone(),
+            title: self.title.clone(),
+            fidelity: self.fidelity.clone(),
+            signal: self.signal,
+            classifier: labeller.id(),
+            ensemble: self.ensemble,
+        }
+    }
+
+    /// Every point's ensemble from the cells `load` finds (crate::diagram::ensemble_from_store);
+    /// Err counts the points whose ensemble needs a cell `load` does not have.
+    pub fn ensembles(&self, mut load: impl FnMut(&str) -> Option<CellRecord>) -> Result<Vec<Ensemble>, usize> {
+        let mut out = Vec::new();
+        let mut missing = 0;
+        for p in &self.points {
+            match ensemble_from_store(&p.point, &p.seed_cells, &self.ensemble, self.signal, &mut load) {
+                Ok(e) => out.push(e),
+                Err(_) => missing += 1,
+            }
+        }
+        if missing > 0 {
+            Err(missing)
+        } else {
+            Ok(out)
+        }
     }
 }
 
@@ -188,7 +243,8 @@ pub struct Relabelled {
 }
 
 /// Reclassify every stored signal of `store` with `labeller`, rewrite the cell records and, for a
-/// whole sweep (plan.json without a shard), `diagram.json`. Simulates nothing.
+/// whole sweep (plan.json without a shard), `diagram.json`. Simulates nothing: when the new labels
+/// make a cell's ensemble want a seed that was never run, it says so (rerun the sweep).
 pub fn relabel(store: &Store, labeller: &Labeller) -> Result<Relabelled> {
     let plan = PlanFile::read(store)?;
     let dir = store.cells();
@@ -210,12 +266,10 @@ pub fn relabel(store: &Store, labeller: &Labeller) -> Result<Relabelled> {
     let diagram = match plan.shard {
         Some(_) => None,
         None => {
-            let current: Vec<CellRecord> = plan.all_cells.iter().filter_map(|h| store.load_cell(h)).collect();
-            if current.len() < plan.all_cells.len() {
-                return Err(Error::Incomplete { dir: store.dir.clone(), missing: plan.all_cells.len() - current.len(), cells: plan.all_cells.len() });
-            }
-            let head = DiagramHead { sweep: plan.sweep, title: plan.title, fidelity: plan.fidelity, signal: plan.signal, classifier: labeller.id() };
-            let d = diagram_from(head, &plan.all_cells, &current);
+            let ensembles = plan
+                .ensembles(|h| store.load_cell(h))
+                .map_err(|missing| Error::Incomplete { dir: store.dir.clone(), missing, points: plan.points.len() })?;
+            let d = diagram_from(plan.head(labeller), &ensembles);
             write_diagram(&store.dir, &d)?;
             Some(d)
         }

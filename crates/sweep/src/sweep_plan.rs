@@ -12,6 +12,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use slipmap_engine::{Scene, Stiffness, ENGINE_VERSION};
 
+use crate::ensemble::EnsembleRule;
 use crate::key::{RunLengthKey, SimulationKey};
 
 /// Version of the run-length rule (duration, ramp, discard, expected cycle): part of every
@@ -83,8 +84,12 @@ pub struct Fidelity {
     /// Bounds on the simulated shear time (s).
     pub min_duration_s: f64,
     pub max_duration_s: f64,
-    /// Packing seeds per cell (1..=seeds).
+    /// Packing seeds every cell runs (n₀; seeds B+1 … B+n₀, B = `--seed-base`).
     pub seeds: u64,
+    /// Seeds a cell may grow to while its majority is undecided (crate::ensemble); absent: `seeds`
+    /// (a fixed ensemble).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_seeds: Option<u64>,
     /// Stop a cell early once its streaming label has held as long as `runner::SWEEP_HOLD` asks.
     pub early_stop: bool,
 }
@@ -108,14 +113,33 @@ pub struct Cell {
     pub hash: String,
 }
 
-/// A validated sweep: its cells in canonical order (K_c ascending with ∞ last, rate, seed).
+/// A point of the diagram: one (K_c, rate), whose cell is an ensemble of seeds.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Point {
+    #[serde(with = "crate::cell::kc_serde")]
+    pub kc: Stiffness,
+    /// Shear rate V/d (d/s).
+    pub rate: f64,
+    /// Added by boundary refinement (`--refine`), not on the sweep file's grid.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub refined: bool,
+}
+
+/// A validated sweep: its points in canonical order (K_c ascending with ∞ last, then rate) and
+/// the cells of their first `ensemble.first` seeds in the same order (then seed).
 #[derive(Clone, Debug)]
 pub struct SweepPlan {
     pub file: SweepFile,
+    /// Where `file` came from (for error messages).
+    pub origin: String,
     pub fidelity_name: String,
     pub fidelity: Fidelity,
     pub signal: SignalChoice,
+    pub ensemble: EnsembleRule,
+    pub points: Vec<Point>,
     pub cells: Vec<Cell>,
+    /// The sweep's resolved scene before a point's drive and seed are set.
+    pub base: Scene,
 }
 
 /// Overrides from the command line.
@@ -123,7 +147,12 @@ pub struct SweepPlan {
 pub struct GridOverride {
     pub kc: Option<Vec<Stiffness>>,
     pub rates: Option<Vec<f64>>,
+    /// Seeds every cell runs (n₀), replacing the fidelity's.
     pub seeds: Option<u64>,
+    /// Seeds a cell may grow to, replacing the fidelity's (raised to n₀ if below).
+    pub max_seeds: Option<u64>,
+    /// Seeds are B+1 … (B = 0: seed 1 first, as single-seed sweeps always ran).
+    pub seed_base: Option<u64>,
     pub signal: Option<SignalChoice>,
 }
 
@@ -175,10 +204,11 @@ impl SweepPlan {
                 && f.cycles.is_finite() && f.cycles > 0.0
                 && f.min_duration_s.is_finite() && f.min_duration_s > 0.0
                 && f.max_duration_s.is_finite() && f.max_duration_s >= f.min_duration_s
-                && f.seeds >= 1;
+                && f.seeds >= 1
+                && f.max_seeds.map_or(true, |m| m >= f.seeds);
             if !ok {
                 return Err(err(format!(
-                    "[fidelity.{name}] is not accepted: expected dt_fraction >= 5, cycles > 0, 0 < min_duration_s <= max_duration_s, seeds >= 1"
+                    "[fidelity.{name}] is not accepted: expected dt_fraction >= 5, cycles > 0, 0 < min_duration_s <= max_duration_s, seeds >= 1, max_seeds >= seeds"
                 )));
             }
         }
@@ -224,40 +254,84 @@ impl SweepPlan {
         let mut rates = rates;
         rates.sort_by(f64::total_cmp);
         rates.dedup();
-        let mut cells = Vec::new();
-        for &kc in &kcs {
-            for &rate in &rates {
-                for seed in 1..=seeds {
-                    let (duration, ramp, discard, cycle) = run_length(&base, kc, rate, &fid);
-                    let mut scene = base.clone();
-                    scene.drive.kc_g_s2 = kc;
-                    scene.drive.rate_d_s = rate;
-                    scene.drive.ramp_s = ramp;
-                    scene.run.duration_s = duration;
-                    scene.packing.seed = seed;
-                    scene.numerics.dt_fraction = fid.dt_fraction;
-                    scene.validate(origin).map_err(|e| err(e.to_string()))?;
-                    if let Err(r) = slipmap_engine::Plan::new(&scene, None) {
-                        return Err(err(format!("cell K_c = {kc}, rate = {rate}: {r}")));
-                    }
-                    let key = SimulationKey {
-                        scene: scene.to_toml(),
-                        engine_version: ENGINE_VERSION.into(),
-                        run_length: RunLengthKey { rule: CELL_RULES.into(), discard_s: discard, cycle_s: cycle },
-                        stop: fid.early_stop.then(crate::stopping::stop_key),
-                    };
-                    let hash = key.hash();
-                    cells.push(Cell { kc, rate, seed, scene, discard_s: discard, cycle_s: cycle, early_stop: fid.early_stop, key, hash });
-                }
-            }
+        // The cap: `--max-seeds`, else the fidelity's; never below n₀ (`--seeds N` alone above
+        // the fidelity's cap is a fixed ensemble of N).
+        let cap = ov.max_seeds.unwrap_or_else(|| fid.max_seeds.unwrap_or(fid.seeds)).max(seeds);
+        let ensemble = EnsembleRule::new(seeds, cap, ov.seed_base.unwrap_or(0));
+        let points: Vec<Point> = kcs.iter().flat_map(|&kc| rates.iter().map(move |&rate| Point { kc, rate, refined: false })).collect();
+        let mut plan = SweepPlan {
+            fidelity_name: fidelity.into(),
+            fidelity: fid,
+            signal: ov.signal.unwrap_or(file.classify.signal),
+            ensemble,
+            points: Vec::new(),
+            cells: Vec::new(),
+            base,
+            origin: origin.into(),
+            file,
+        };
+        for p in points {
+            plan.add_point(p)?;
         }
-        Ok(SweepPlan { fidelity_name: fidelity.into(), fidelity: fid, signal: ov.signal.unwrap_or(file.classify.signal), file, cells })
+        Ok(plan)
     }
 
-    /// The cells of shard `k` of `n` (every n-th cell in canonical order, starting at k).
-    pub fn shard(&self, k: usize, n: usize) -> Vec<&Cell> {
-        self.cells.iter().enumerate().filter(|(i, _)| i % n == k).map(|(_, c)| c).collect()
+    /// Add a point (its first seeds' cells too), keeping the canonical order; a point already
+    /// planned is not added twice.
+    pub fn add_point(&mut self, p: Point) -> Result<(), SweepError> {
+        if self.points.iter().any(|q| q.kc == p.kc && q.rate == p.rate) {
+            return Ok(());
+        }
+        let first: Vec<Cell> = (0..self.ensemble.first).map(|i| self.cell(p.kc, p.rate, self.ensemble.seed(i))).collect::<Result<_, _>>()?;
+        let at = self.points.partition_point(|q| point_order(q) < point_order(&p));
+        self.points.insert(at, p);
+        let at = self.cells.partition_point(|c| (kc_order(c.kc), c.rate) < point_order(&p));
+        self.cells.splice(at..at, first);
+        Ok(())
     }
+
+    /// The cell of `seed` at (K_c, rate): the resolved scene and its simulation key (crate::key).
+    pub fn cell(&self, kc: Stiffness, rate: f64, seed: u64) -> Result<Cell, SweepError> {
+        let origin = &self.origin;
+        let err = |m: String| SweepError { file: origin.clone(), message: m };
+        let fid = &self.fidelity;
+        let (duration, ramp, discard, cycle) = run_length(&self.base, kc, rate, fid);
+        let mut scene = self.base.clone();
+        scene.drive.kc_g_s2 = kc;
+        scene.drive.rate_d_s = rate;
+        scene.drive.ramp_s = ramp;
+        scene.run.duration_s = duration;
+        scene.packing.seed = seed;
+        scene.numerics.dt_fraction = fid.dt_fraction;
+        scene.validate(origin).map_err(|e| err(e.to_string()))?;
+        if let Err(r) = slipmap_engine::Plan::new(&scene, None) {
+            return Err(err(format!("cell K_c = {kc}, rate = {rate}: {r}")));
+        }
+        let key = SimulationKey {
+            scene: scene.to_toml(),
+            engine_version: ENGINE_VERSION.into(),
+            run_length: RunLengthKey { rule: CELL_RULES.into(), discard_s: discard, cycle_s: cycle },
+            stop: fid.early_stop.then(crate::stopping::stop_key),
+        };
+        let hash = key.hash();
+        Ok(Cell { kc, rate, seed, scene, discard_s: discard, cycle_s: cycle, early_stop: fid.early_stop, key, hash })
+    }
+
+    /// The hashes of a point's cells for every seed its ensemble may run (B+1 … B+cap).
+    pub fn seed_hashes(&self, p: &Point) -> Result<Vec<String>, SweepError> {
+        (0..self.ensemble.cap).map(|i| Ok(self.cell(p.kc, p.rate, self.ensemble.seed(i))?.hash)).collect()
+    }
+
+    /// The points of shard `k` of `n` (every n-th point in canonical order, starting at k): a
+    /// shard runs whole ensembles, so the seeds a cell adds never depend on the split.
+    pub fn shard(&self, k: usize, n: usize) -> Vec<Point> {
+        self.points.iter().enumerate().filter(|(i, _)| i % n == k).map(|(_, p)| *p).collect()
+    }
+}
+
+/// Canonical point order: K_c (∞ last), then rate.
+pub fn point_order(p: &Point) -> (f64, f64) {
+    (kc_order(p.kc), p.rate)
 }
 
 /// K_c sort key: ∞ after every finite value.

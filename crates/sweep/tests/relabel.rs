@@ -59,9 +59,12 @@ fn a_threshold_change_relabels_every_cell_and_simulates_none() {
     let default = Labeller::default();
     let first = runner::run_cells(&plan, &cells, &store, 2, &default, &()).unwrap();
     assert_eq!((first.simulated, first.relabelled), (4, 0));
-    let d1 = diagram::diagram(&plan, &first.records, &default);
+    // The diagram of those cells: one seed per point, so the ensembles run nothing more.
+    let ens = runner::run_ensembles(&plan, &plan.points, &store, 2, &default, &()).unwrap();
+    assert_eq!((ens.simulated, ens.relabelled, ens.rounds), (0, 0, 1));
+    let d1 = diagram::diagram(&plan, &ens.ensembles, &default);
     diagram::write_diagram(&store.dir, &d1).unwrap();
-    PlanFile::of(&plan, None).write(&store).unwrap();
+    PlanFile::of(&plan, None).unwrap().write(&store).unwrap();
     let d1_bytes = std::fs::read(store.dir.join("diagram.json")).unwrap();
     assert_eq!(d1.classifier, default.id());
 

@@ -1,12 +1,14 @@
-//! `slipmap diff`: cells whose region changed between two diagrams (exit code 3 when any did).
+//! `slipmap diff`: compare two ensemble diagrams of the same grid: the share of cells whose
+//! majorities agree, and the cells whose majority differs (exit code 3 when any does).
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::anyhow;
 use clap::Args;
 use slipmap_sweep::diagram::read_diagram;
-use slipmap_sweep::DiagramCell;
+use slipmap_sweep::{Diagram, DiagramCell};
 
 use crate::{input_error, Failure};
 
@@ -21,38 +23,118 @@ pub struct DiffArgs {
     pub out: Option<PathBuf>,
 }
 
-/// Cells whose region changed; exit code 3 when any did.
+/// A point's identity: K_c and rate as written (exact: both diagrams come from grids of numbers).
+fn point(c: &DiagramCell) -> (String, String) {
+    (c.kc.to_string(), format!("{}", c.rate))
+}
+
+/// The grid's points (refined ones left out: each run refines where its own boundaries are).
+fn grid(d: &Diagram) -> BTreeSet<(String, String)> {
+    d.cells.iter().filter(|c| !c.refined).map(point).collect()
+}
+
+/// The seeds a diagram's cells ran.
+fn seeds(d: &Diagram) -> BTreeSet<u64> {
+    d.cells.iter().flat_map(|c| c.seeds.iter().map(|s| s.seed)).collect()
+}
+
+fn show(set: &BTreeSet<(String, String)>) -> String {
+    set.iter().map(|(k, r)| format!("K_c {k} / {r} d/s")).collect::<Vec<_>>().join(", ")
+}
+
+/// The share of cells whose majorities agree, and the cells that differ; exit code 3 when any does.
 pub fn diff(a: DiffArgs) -> Result<(), Failure> {
     let old = read_diagram(&a.old).map_err(input_error)?;
     let new = read_diagram(&a.new).map_err(input_error)?;
-    let key = |c: &DiagramCell| format!("{}|{}|{}", c.kc, c.rate, c.seed);
-    let olds: std::collections::BTreeMap<String, &DiagramCell> = old.cells.iter().map(|c| (key(c), c)).collect();
+    let (g_old, g_new) = (grid(&old), grid(&new));
+    if g_old != g_new {
+        let only_old: BTreeSet<_> = g_old.difference(&g_new).cloned().collect();
+        let only_new: BTreeSet<_> = g_new.difference(&g_old).cloned().collect();
+        return Err(input_error(anyhow!(
+            "{} and {} are diagrams of different grids (only in the first: {}; only in the second: {}): compare runs of the same sweep, K_c and rates",
+            a.old.display(),
+            a.new.display(),
+            if only_old.is_empty() { "none".into() } else { show(&only_old) },
+            if only_new.is_empty() { "none".into() } else { show(&only_new) },
+        )));
+    }
+    if old.signal != new.signal {
+        return Err(input_error(anyhow!(
+            "{} classifies the {:?} force and {} the {:?} force: compare diagrams of the same signal",
+            a.old.display(),
+            old.signal,
+            a.new.display(),
+            new.signal
+        )));
+    }
+    let olds: BTreeMap<(String, String), &DiagramCell> = old.cells.iter().map(|c| (point(c), c)).collect();
     let mut changed = Vec::new();
-    let mut added = 0;
+    let (mut compared, mut agree, mut agree_mixed, mut only_new) = (0usize, 0usize, 0usize, 0usize);
     for c in &new.cells {
-        match olds.get(&key(c)) {
-            Some(o) if o.region != c.region => changed.push(serde_json::json!({
-                "kc": c.kc.to_string(), "rate": c.rate, "seed": c.seed,
-                "old": o.region, "new": c.region, "old_confidence": o.confidence, "new_confidence": c.confidence,
-            })),
-            Some(_) => {}
-            None => added += 1,
+        let Some(o) = olds.get(&point(c)) else {
+            only_new += 1;
+            continue;
+        };
+        compared += 1;
+        if o.region == c.region {
+            agree += 1;
+            agree_mixed += usize::from(c.region == slipmap_sweep::CellRegion::Mixed);
+        } else {
+            changed.push(serde_json::json!({
+                "kc": c.kc.to_string(), "rate": c.rate, "refined": c.refined,
+                "old": o.region, "new": c.region,
+                "old_agreement": o.agreement, "new_agreement": c.agreement,
+                "old_seeds": o.seeds_run, "new_seeds": c.seeds_run,
+            }));
         }
     }
+    let only_old = old.cells.len() - compared;
+    let share = if compared > 0 { agree as f64 / compared as f64 } else { 0.0 };
+    let (s_old, s_new) = (seeds(&old), seeds(&new));
+    let disjoint = s_old.is_disjoint(&s_new);
+    let range = |s: &BTreeSet<u64>| match (s.first(), s.last()) {
+        (Some(a), Some(b)) => format!("{a}…{b}"),
+        _ => "none".into(),
+    };
     let out = a.out.clone().unwrap_or_else(|| if a.new.is_dir() { a.new.clone() } else { a.new.parent().map(Path::to_path_buf).unwrap_or_default() });
     fs::create_dir_all(&out)?;
     let mut md = format!(
-        "# slipmap diff\n\nold: `{}` ({} cells)\nnew: `{}` ({} cells)\n\n{} cell(s) changed region; {} cell(s) only in the new diagram.\n\n",
-        a.old.display(), old.cells.len(), a.new.display(), new.cells.len(), changed.len(), added
+        "# slipmap diff\n\nold: `{}` ({} cells, seeds {})\nnew: `{}` ({} cells, seeds {})\nseed sets {}\n\n\
+         majorities agree in {agree} of {compared} cells ({:.0} %; {agree_mixed} of them mixed in both); \
+         {} cell(s) changed region; {only_old} refined cell(s) only in the old diagram, {only_new} only in the new.\n\n",
+        a.old.display(),
+        old.cells.len(),
+        range(&s_old),
+        a.new.display(),
+        new.cells.len(),
+        range(&s_new),
+        if disjoint { "disjoint" } else { "overlapping" },
+        100.0 * share,
+        changed.len(),
     );
     if !changed.is_empty() {
-        md += "| K_c (g/s²) | rate (d/s) | seed | old | new | confidence old → new |\n|---|---|---|---|---|---|\n";
+        md += "| K_c (g/s²) | rate (d/s) | old (agreement, seeds) | new (agreement, seeds) |\n|---|---|---|---|\n";
         for c in &changed {
-            md += &format!("| {} | {} | {} | {} | {} | {:.2} → {:.2} |\n", c["kc"].as_str().unwrap_or(""), c["rate"], c["seed"], c["old"].as_str().unwrap_or(""), c["new"].as_str().unwrap_or(""), c["old_confidence"].as_f64().unwrap_or(0.0), c["new_confidence"].as_f64().unwrap_or(0.0));
+            md += &format!(
+                "| {} | {}{} | {} ({:.0} %, {}) | {} ({:.0} %, {}) |\n",
+                c["kc"].as_str().unwrap_or(""),
+                c["rate"],
+                if c["refined"] == true { " (refined)" } else { "" },
+                c["old"].as_str().unwrap_or(""),
+                100.0 * c["old_agreement"].as_f64().unwrap_or(0.0),
+                c["old_seeds"],
+                c["new"].as_str().unwrap_or(""),
+                100.0 * c["new_agreement"].as_f64().unwrap_or(0.0),
+                c["new_seeds"],
+            );
         }
     }
     fs::write(out.join("report.md"), &md)?;
-    fs::write(out.join("report.json"), serde_json::to_string_pretty(&serde_json::json!({ "changed": changed, "only_in_new": added }))?)?;
+    let report = serde_json::json!({
+        "compared": compared, "agree": agree, "agree_share": share, "agree_mixed": agree_mixed,
+        "changed": changed, "only_in_old": only_old, "only_in_new": only_new, "seeds_disjoint": disjoint,
+    });
+    fs::write(out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
     print!("{md}");
     if changed.is_empty() {
         Ok(())
@@ -60,4 +142,3 @@ pub fn diff(a: DiffArgs) -> Result<(), Failure> {
         Err(Failure { code: 3, error: anyhow!("{} cell(s) changed region (see {})", changed.len(), out.join("report.md").display()) })
     }
 }
-

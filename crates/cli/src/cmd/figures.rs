@@ -9,7 +9,7 @@ use clap::Args;
 use slipmap_classify::Region;
 use slipmap_sweep::{diagram, runner, CellRecord, Labeller, PlanFile, Store};
 
-use crate::cmd::sweep::{kd_of, load_plan_under, GridArgs};
+use crate::cmd::sweep::{kd_of, load_plan_under, GridArgs, SeedArgs};
 use crate::Failure;
 
 #[derive(Args, Debug)]
@@ -30,33 +30,52 @@ pub struct FiguresArgs {
     /// for the paper's bond-to-weight ratio in the cohesive figures; the grid is unchanged.
     #[arg(long, value_name = "NAME")]
     pub preset: Option<String>,
+    #[command(flatten)]
+    pub seeds: SeedArgs,
+    /// Rounds of boundary refinement per figure (see `slipmap sweep --refine`).
+    #[arg(long, value_name = "R", default_value_t = 0)]
+    pub refine: usize,
+    /// Print every figure's planned cells and cost (adaptive seeds' and refinement's worst case)
+    /// and run nothing.
+    #[arg(long)]
+    pub dry_run: bool,
 }
 
 /// The four built-in sweeps, then figures 1–5 and the claims table.
 pub fn figures(a: FiguresArgs) -> Result<(), Failure> {
-    let _lock = crate::lock_folder(&a.out)?;
+    // A dry run writes nothing, so it takes no lock.
+    let _lock = if a.dry_run { None } else { Some(crate::lock_folder(&a.out)?) };
     let t = Instant::now();
-    let grid = GridArgs { fidelity: a.fidelity.clone(), kc: None, rates: None, seeds: None, signal: None };
+    let grid = GridArgs { fidelity: a.fidelity.clone(), kc: None, rates: None, seeds: a.seeds.clone(), signal: None };
     let mut diagrams = Vec::new();
     let mut all_records = Vec::new();
     let mut timing = Vec::new();
     for fig in ["fig1", "fig2", "fig3", "fig4"] {
         let t_fig = Instant::now();
-        let plan = load_plan_under(fig, &grid, a.preset.as_deref())?;
+        let mut plan = load_plan_under(fig, &grid, a.preset.as_deref())?;
+        if a.dry_run {
+            crate::cmd::sweep::print_dry_run(&plan, &plan.points, a.jobs, a.refine);
+            continue;
+        }
         let dir = a.out.join(fig);
         // Also locked on its own: a `sweep fig1 --out results/fig1` must not run into it.
         let _fig_lock = crate::lock_folder(&dir)?;
         let store = Store::new(dir.clone());
-        let cells: Vec<_> = plan.cells.iter().collect();
         let labeller = Labeller::default();
-        let records = runner::run_cells(&plan, &cells, &store, a.jobs, &labeller, &crate::progress::CellBar::new(a.quiet))?.records;
-        PlanFile::of(&plan, None).write(&store)?;
-        let d = diagram::diagram(&plan, &records, &labeller);
+        let run = runner::run_refined(&mut plan, &store, a.jobs, &labeller, &crate::progress::CellBar::new(a.quiet), a.refine)?;
+        PlanFile::of(&plan, None)?.write(&store)?;
+        let d = diagram::diagram(&plan, &run.ensembles, &labeller);
         diagram::write_diagram(&dir, &d)?;
         slipmap_plot::diagram::plot_diagram(&d, &dir.join(fig), Some(kd_of(&plan)))?;
         timing.push((fig, t_fig.elapsed().as_secs_f64()));
-        all_records.extend(records.into_iter().map(|r| (dir.clone(), r)));
+        if !a.quiet {
+            crate::cmd::sweep::summarise(fig, &run, t_fig.elapsed().as_secs_f64());
+        }
+        all_records.extend(run.ensembles.into_iter().flat_map(|e| e.records).map(|r| (dir.clone(), r)));
         diagrams.push(d);
+    }
+    if a.dry_run {
+        return Ok(());
     }
     figure5(&a.out, &all_records)?;
     let claims = slipmap_studies::claims::table(&diagrams);

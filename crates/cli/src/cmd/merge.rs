@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::anyhow;
 use clap::Args;
-use slipmap_sweep::{diagram, CellRecord, DiagramHead, Labeller, PlanFile, Store};
+use slipmap_sweep::{diagram, Labeller, PlanFile, Store};
 
 use crate::cmd::sweep::{kd_of, load_plan, GridArgs};
 use crate::{input_error, Failure};
@@ -45,79 +45,78 @@ pub fn merge(a: MergeArgs) -> Result<(), Failure> {
 fn merge_into(a: &MergeArgs) -> Result<(), Failure> {
     // Cells a shard labelled with another classifier are relabelled here, from their signals.
     let labeller = Labeller::default();
-    // The cell list: from the sweep file when given, else from the shards' plan.json (all equal).
-    let (head, order, kd) = match &a.sweep {
+    // The points and their seeds' cells: from the sweep file when given, else from the shards'
+    // plan.json (all equal).
+    let (plan, kd) = match &a.sweep {
         Some(sw) => {
             let plan = load_plan(sw, &a.grid)?;
-            let order: Vec<String> = plan.cells.iter().map(|c| c.hash.clone()).collect();
-            (DiagramHead::of(&plan, &labeller), order, Some(kd_of(&plan)))
+            (PlanFile::of(&plan, None)?, Some(kd_of(&plan)))
         }
         None => {
             let mut found: Option<PlanFile> = None;
             for shard in &a.shards {
                 let p = PlanFile::read(&Store::new(shard.clone()))
-                    .map_err(|_| input_error(anyhow!("{}: missing or unreadable; give --sweep", shard.join("plan.json").display())))?;
+                    .map_err(|e| input_error(anyhow!("{}: missing or unreadable ({e}); give --sweep", shard.join("plan.json").display())))?;
                 match &found {
-                    Some(first) if first.all_cells != p.all_cells || first.sweep != p.sweep => {
-                        return Err(input_error(anyhow!("{}: another sweep or grid than the first shard's", shard.display())))
+                    Some(first) if first.points != p.points || first.sweep != p.sweep || first.ensemble != p.ensemble => {
+                        return Err(input_error(anyhow!("{}: another sweep, grid or seed set than the first shard's", shard.display())))
                     }
                     Some(_) => {}
                     None => found = Some(p),
                 }
             }
-            let p = found.ok_or_else(|| input_error(anyhow!("no shard folders given")))?;
-            let head = DiagramHead { sweep: p.sweep, title: p.title, fidelity: p.fidelity, signal: p.signal, classifier: labeller.id() };
-            (head, p.all_cells, None)
+            (found.ok_or_else(|| input_error(anyhow!("no shard folders given")))?, None)
         }
     };
     let store = Store::new(a.out.clone());
-    // Where each cell of the plan is: already in the output folder, or in a shard.
-    let mut sources: Vec<(String, Option<usize>)> = Vec::new();
     let shards: Vec<Store> = a.shards.iter().map(|d| Store::new(d.clone())).collect();
     for (shard, sl) in a.shards.iter().zip(&shards) {
         if !sl.cells().is_dir() {
             return Err(input_error(anyhow!("{}: no cells/ folder: not a sweep output", shard.display())));
         }
     }
-    let mut missing = 0;
-    for h in &order {
-        match shards.iter().position(|sl| sl.dir != store.dir && sl.load_cell(h).is_some()) {
-            Some(k) => sources.push((h.clone(), Some(k))),
-            None if store.load_cell(h).is_some() => sources.push((h.clone(), None)),
-            None => missing += 1,
-        }
+    // Each point's ensemble, grown as the runner grew it, from the cells the shards (or the
+    // output folder) hold; nothing is written before every ensemble is complete.
+    let mut sources: Vec<(String, Option<usize>)> = Vec::new();
+    let found = plan.ensembles(|h| {
+        let from = shards.iter().position(|sl| sl.dir != store.dir && sl.load_cell(h).is_some());
+        let mut rec = match from {
+            Some(k) => shards[k].load_cell(h),
+            None => store.load_cell(h),
+        }?;
+        // Labels by the current classifier decide which seeds an ensemble needs.
+        let src = from.map(|k| &shards[k]).unwrap_or(&store);
+        src.label_in_memory(&mut rec, &labeller).ok()?;
+        sources.push((h.to_string(), from));
+        Some(rec)
+    });
+    if let Err(missing) = found {
+        return Err(anyhow!("the ensembles of {missing} of {} point(s) need cells missing from the shards: run the missing shards, then merge again", plan.points.len()).into());
     }
-    if missing > 0 {
-        return Err(anyhow!("{missing} of {} cell(s) missing from the shards: run the missing shards, then merge again", order.len()).into());
-    }
+    let head = plan.head(&labeller);
     store.claim_name(&head.sweep, &head.title).map_err(input_error)?;
-    let mut records: Vec<CellRecord> = Vec::new();
     for (h, from) in &sources {
         if let Some(sl) = from.map(|k| &shards[k]) {
             fs::copy(sl.cell_csv(h), store.cell_csv(h))?;
             fs::copy(sl.cell_json(h), store.cell_json(h))?;
         }
-        let mut rec = store.load_cell(h).ok_or_else(|| anyhow!("{}: cell {h} unreadable after copying", store.dir.display()))?;
-        store.update_labels(&mut rec, &labeller, false)?;
-        records.push(rec);
     }
+    // The output folder's copies, labelled by the current classifier.
+    let ensembles = plan
+        .ensembles(|h| {
+            let mut rec = store.load_cell(h)?;
+            store.update_labels(&mut rec, &labeller, false).ok()?;
+            Some(rec)
+        })
+        .map_err(|missing| anyhow!("{}: {missing} point(s) unreadable after copying", store.dir.display()))?;
     let name = head.sweep.clone();
-    let d = diagram::diagram_from(head, &order, &records);
+    let d = diagram::diagram_from(head, &ensembles);
     diagram::write_diagram(&a.out, &d)?;
-    let merged = PlanFile {
-        all_cells: order,
-        fidelity: d.fidelity.clone(),
-        fidelity_settings: None,
-        shard: None,
-        signal: d.signal,
-        sweep: d.sweep.clone(),
-        title: d.title.clone(),
-    };
-    merged.write(&store)?;
+    PlanFile { fidelity_settings: None, shard: None, ..plan }.write(&store)?;
     if a.plot {
         slipmap_plot::diagram::plot_diagram(&d, &a.out.join(&name), kd)?;
     }
-    eprintln!("merged {} cells into {}", records.len(), a.out.join("diagram.json").display());
+    eprintln!("merged {} points ({} seed cells) into {}", d.cells.len(), sources.len(), a.out.join("diagram.json").display());
     Ok(())
 }
 

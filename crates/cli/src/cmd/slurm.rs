@@ -35,19 +35,7 @@ pub fn slurm(a: SlurmArgs) -> Result<(), Failure> {
     let out = fs::canonicalize(&a.out)?;
     let exe = std::env::current_exe()?;
     let sweep_arg = if Path::new(&a.sweep).exists() { fs::canonicalize(&a.sweep)?.display().to_string() } else { a.sweep.clone() };
-    let mut grid = format!("--fidelity {}", a.grid.fidelity);
-    if let Some(k) = &a.grid.kc {
-        grid += &format!(" --kc {}", k.join(","));
-    }
-    if let Some(r) = &a.grid.rates {
-        grid += &format!(" --rates {}", r.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","));
-    }
-    if let Some(s) = a.grid.seeds {
-        grid += &format!(" --seeds {s}");
-    }
-    if let Some(s) = &a.grid.signal {
-        grid += &format!(" --signal {s}");
-    }
+    let grid = a.grid.flags();
     let job = SlurmJob { exe, sweep: sweep_arg, dir: out, tasks: a.tasks, cpus: a.cpus, grid_flags: grid };
     job.write_scripts()?;
     let dir = job.dir.display();

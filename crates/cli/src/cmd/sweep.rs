@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::anyhow;
 use clap::Args;
 use slipmap_sweep::sweep_plan::parse_shard;
-use slipmap_sweep::{diagram, runner, GridOverride, Labeller, PlanFile, SignalChoice, Store, SweepFile, SweepPlan, BUILTIN};
+use slipmap_sweep::{diagram, runner, Cell, GridOverride, Labeller, PlanFile, Point, SignalChoice, Store, SweepFile, SweepPlan, BUILTIN};
 
 use crate::{input_error, Failure};
 
@@ -22,12 +22,27 @@ pub struct GridArgs {
     /// Replace the grid's shear rates (d/s, comma-separated).
     #[arg(long, value_name = "LIST", value_delimiter = ',', allow_negative_numbers = true)]
     pub rates: Option<Vec<f64>>,
-    /// Packing seeds per cell (overrides the fidelity's).
-    #[arg(long, value_name = "N")]
-    pub seeds: Option<u64>,
+    #[command(flatten)]
+    pub seeds: SeedArgs,
     /// Which force the diagram classifies: grains (default, the paper's) or spring.
     #[arg(long, value_name = "grains|spring")]
     pub signal: Option<String>,
+}
+
+/// How many seeds a cell runs, from which base (crate `slipmap_sweep::ensemble`).
+#[derive(Args, Debug, Clone, Default)]
+pub struct SeedArgs {
+    /// Seeds every cell runs (n₀, overrides the fidelity's): seeds B+1 … B+N.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub seeds: Option<u64>,
+    /// Seeds a cell may grow to while its majority is undecided (overrides the fidelity's; at
+    /// least --seeds; equal to it for a fixed ensemble).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_seeds: Option<u64>,
+    /// Seeds are B+1, B+2, … (default 0: seed 1 first); two runs whose B differ by at least the
+    /// cap use disjoint seed sets.
+    #[arg(long, value_name = "B")]
+    pub seed_base: Option<u64>,
 }
 
 impl GridArgs {
@@ -44,7 +59,27 @@ impl GridArgs {
             Some("spring") => Some(SignalChoice::Spring),
             Some(o) => return Err(input_error(anyhow!("--signal {o}: expected grains or spring"))),
         };
-        Ok(GridOverride { kc, rates: self.rates.clone(), seeds: self.seeds, signal })
+        Ok(GridOverride { kc, rates: self.rates.clone(), seeds: self.seeds.seeds, max_seeds: self.seeds.max_seeds, seed_base: self.seeds.seed_base, signal })
+    }
+
+    /// The flags that give the same plan again (for the Slurm jobs).
+    pub fn flags(&self) -> String {
+        let mut f = format!("--fidelity {}", self.fidelity);
+        if let Some(k) = &self.kc {
+            f += &format!(" --kc {}", k.join(","));
+        }
+        if let Some(r) = &self.rates {
+            f += &format!(" --rates {}", r.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","));
+        }
+        for (flag, v) in [("--seeds", self.seeds.seeds), ("--max-seeds", self.seeds.max_seeds), ("--seed-base", self.seeds.seed_base)] {
+            if let Some(v) = v {
+                f += &format!(" {flag} {v}");
+            }
+        }
+        if let Some(s) = &self.signal {
+            f += &format!(" --signal {s}");
+        }
+        f
     }
 }
 
@@ -69,9 +104,14 @@ pub struct SweepArgs {
     /// Also draw DIR/<name>.png and .svg.
     #[arg(long)]
     pub plot: bool,
-    /// List the cells with their planned length and the estimated cost, and run nothing.
+    /// List the cells with their planned length and the estimated cost (with the adaptive seeds'
+    /// and the refinement's worst case), and run nothing.
     #[arg(long)]
     pub dry_run: bool,
+    /// Rounds of boundary refinement: each adds the log-midpoint rate between neighbouring cells of
+    /// a K_c row whose majorities differ (not with --shard: it needs every cell's majority).
+    #[arg(long, value_name = "R", default_value_t = 0)]
+    pub refine: usize,
 }
 
 pub fn load_plan(sweep: &str, grid: &GridArgs) -> Result<SweepPlan, Failure> {
@@ -106,63 +146,132 @@ pub fn load_plan_under(sweep: &str, grid: &GridArgs, preset: Option<&str>) -> Re
 }
 
 pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
-    let plan = load_plan(&a.sweep, &a.grid)?;
+    let mut plan = load_plan(&a.sweep, &a.grid)?;
     let shard = a.shard.as_deref().map(parse_shard).transpose().map_err(|e| input_error(anyhow!(e)))?;
+    if shard.is_some() && a.refine > 0 {
+        return Err(input_error(anyhow!(
+            "--refine {} with --shard: refinement needs every cell's majority; merge the shards, then run `slipmap sweep … --out MERGED --refine {}` (it reuses every stored cell)",
+            a.refine,
+            a.refine
+        )));
+    }
     let store = Store::new(a.out.clone());
-    let cells = match shard {
+    let points = match shard {
         Some((k, n)) => plan.shard(k, n),
-        None => plan.cells.iter().collect(),
+        None => plan.points.clone(),
     };
     if a.dry_run {
-        let mut total = 0.0;
-        println!("{}: {} cells ({} fidelity)", plan.file.name, cells.len(), plan.fidelity_name);
-        println!("{:>10} {:>9} {:>5} {:>10} {:>10} {:>10}", "K_c g/s²", "rate d/s", "seed", "shear s", "discard s", "est. s");
-        for c in &cells {
-            let pf = slipmap_engine::preflight(&c.scene, None);
-            total += pf.estimated_wall_s;
-            println!("{:>10} {:>9} {:>5} {:>10.1} {:>10.1} {:>10.1}", c.kc.to_string(), c.rate, c.seed, c.scene.run.duration_s, c.discard_s, pf.estimated_wall_s);
-        }
-        println!("estimated {:.0} core-seconds before early stopping ({:.0} s on {} job(s)); packings are shared, so fewer preparations run", total, total / a.jobs.max(1) as f64, a.jobs);
+        print_dry_run(&plan, &points, a.jobs, a.refine);
         return Ok(());
     }
-    let estimate: f64 = cells.iter().map(|c| slipmap_engine::preflight(&c.scene, None).estimated_wall_s).sum();
-    crate::cmd::run::warn_cost("this sweep (before early stopping)", estimate);
+    let estimate: f64 = cells_of(&plan, &points, plan.ensemble.first)?.iter().map(|c| slipmap_engine::preflight(&c.scene, None).estimated_wall_s).sum();
+    crate::cmd::run::warn_cost("this sweep (its first seeds, before early stopping)", estimate);
     let _lock = crate::lock_folder(&a.out)?;
     let t = Instant::now();
     store.claim(&plan).map_err(input_error)?;
     let labeller = Labeller::default();
-    let run = runner::run_cells(&plan, &cells, &store, a.jobs, &labeller, &crate::progress::CellBar::new(a.quiet))?;
-    let records = run.records;
-    PlanFile::of(&plan, shard).write(&store)?;
+    let bar = crate::progress::CellBar::new(a.quiet);
+    let run = match shard {
+        Some(_) => runner::run_ensembles(&plan, &points, &store, a.jobs, &labeller, &bar)?,
+        None => runner::run_refined(&mut plan, &store, a.jobs, &labeller, &bar, a.refine)?,
+    };
+    PlanFile::of(&plan, shard)?.write(&store)?;
     if shard.is_none() {
-        let d = diagram::diagram(&plan, &records, &labeller);
+        let d = diagram::diagram(&plan, &run.ensembles, &labeller);
         diagram::write_diagram(&a.out, &d)?;
         if a.plot {
             slipmap_plot::diagram::plot_diagram(&d, &a.out.join(&plan.file.name), Some(kd_of(&plan)))?;
         }
     }
     if !a.quiet {
-        let planned: f64 = records.iter().map(|r| r.planned_s).sum();
-        let simulated: f64 = records.iter().map(|r| r.sim_time_s).sum();
-        if run.relabelled > 0 {
-            eprintln!("{}: {} stored cell(s) relabelled by the current classifier", plan.file.name, run.relabelled);
-        }
-        eprintln!(
-            "{}: {} cells in {:.1} s wall; {:.0} s simulated of {:.0} s planned ({:.0} % saved by early stopping)",
-            plan.file.name,
-            records.len(),
-            t.elapsed().as_secs_f64(),
-            simulated,
-            planned,
-            100.0 * (1.0 - simulated / planned.max(1e-9))
-        );
+        summarise(&plan.file.name, &run, t.elapsed().as_secs_f64());
     }
     Ok(())
 }
 
+/// The cells of the first `seeds` seeds of `points`.
+pub fn cells_of(plan: &SweepPlan, points: &[Point], seeds: u64) -> Result<Vec<Cell>, Failure> {
+    let mut cells = Vec::new();
+    for p in points {
+        for i in 0..seeds {
+            cells.push(plan.cell(p.kc, p.rate, plan.ensemble.seed(i)).map_err(input_error)?);
+        }
+    }
+    Ok(cells)
+}
+
+/// `--dry-run`: the first seeds' cells with their planned length and estimated cost, and the
+/// worst case of the adaptive seeds (every cell grown to its cap) and of the refinement (every
+/// neighbouring pair of a row differing, every round).
+pub fn print_dry_run(plan: &SweepPlan, points: &[Point], jobs: usize, refine: usize) {
+    let e = &plan.ensemble;
+    let cost = |c: &Cell| slipmap_engine::preflight(&c.scene, None).estimated_wall_s;
+    let Ok(first) = cells_of(plan, points, e.first) else { return };
+    println!(
+        "{}: {} points × {} seed(s) (seeds {}…{}, up to {} while undecided), {} fidelity",
+        plan.file.name,
+        points.len(),
+        e.first,
+        e.seed(0),
+        e.seed(e.first - 1),
+        e.cap,
+        plan.fidelity_name
+    );
+    println!("{:>10} {:>9} {:>5} {:>10} {:>10} {:>10}", "K_c g/s²", "rate d/s", "seed", "shear s", "discard s", "est. s");
+    let mut total = 0.0;
+    for c in &first {
+        total += cost(c);
+        println!("{:>10} {:>9} {:>5} {:>10.1} {:>10.1} {:>10.1}", c.kc.to_string(), c.rate, c.seed, c.scene.run.duration_s, c.discard_s, cost(c));
+    }
+    // A cell's seeds differ only in the packing: each extra seed costs what its first one does.
+    let per_seed: f64 = total / e.first as f64;
+    let worst = per_seed * e.cap as f64;
+    println!(
+        "estimated {total:.0} core-seconds for the first seeds ({:.0} s on {jobs} job(s)); worst case with every cell grown to {} seeds: {worst:.0} core-seconds ({:.0} s); before early stopping; packings are shared, so fewer preparations run",
+        total / jobs as f64,
+        e.cap,
+        worst / jobs as f64
+    );
+    if refine > 0 {
+        // Each round can at most fill every gap of every row: a row of n rates grows to 2n − 1.
+        let mut rows: std::collections::BTreeMap<String, usize> = std::collections::BTreeMap::new();
+        for p in points {
+            *rows.entry(p.kc.to_string()).or_default() += 1;
+        }
+        let after: usize = rows.values().map(|&n| (0..refine).fold(n, |m, _| 2 * m - 1)).sum();
+        let added = after - points.len();
+        println!(
+            "--refine {refine}: at most {added} refined cells, each at most {} seeds; refined cells cost about what their neighbours do: worst case {:.0} core-seconds more ({:.0} s)",
+            e.cap,
+            worst / points.len().max(1) as f64 * added as f64,
+            worst / points.len().max(1) as f64 * added as f64 / jobs as f64
+        );
+    }
+}
+
+/// The run's one-line summary on stderr.
+pub fn summarise(name: &str, run: &slipmap_sweep::EnsemblesRun, wall_s: f64) {
+    let records: Vec<&slipmap_sweep::CellRecord> = run.ensembles.iter().flat_map(|e| &e.records).collect();
+    let planned: f64 = records.iter().map(|r| r.planned_s).sum();
+    let simulated: f64 = records.iter().map(|r| r.sim_time_s).sum();
+    if run.relabelled > 0 {
+        eprintln!("{name}: {} stored cell(s) relabelled by the current classifier", run.relabelled);
+    }
+    eprintln!(
+        "{name}: {} points, {} seed cells ({} simulated now) in {} round(s), {wall_s:.1} s wall; {:.0} s simulated of {:.0} s planned ({:.0} % saved by early stopping)",
+        run.ensembles.len(),
+        records.len(),
+        run.simulated,
+        run.rounds,
+        simulated,
+        planned,
+        100.0 * (1.0 - simulated / planned.max(1e-9))
+    );
+}
+
 /// K_d of the springs-in-series overlay (PHYSICS.md §6): K_b1/(m n), n = 13 with blades.
 pub fn kd_of(plan: &SweepPlan) -> f64 {
-    let s = &plan.cells[0].scene;
+    let s = &plan.base;
     let y = s.contact.paper.young_g_cm_s2 + if s.cohesion.enabled { s.cohesion.k_g_cm_s2 } else { 0.0 };
     let rows = if s.cover.blades { 13.0 } else { 18.0 };
     y * s.cell.diameter_cm / (s.cell.disks_per_row as f64 * rows)
