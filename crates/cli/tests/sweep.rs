@@ -251,6 +251,13 @@ fn plot_draws_png_and_svg() {
     assert!(std::fs::metadata(a.join("tiny.png")).unwrap().len() > 5000);
     let svg = std::fs::read_to_string(a.join("tiny.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("∞"));
+    // The same cells under the sensor's view of the grains' force: another file, its own title.
+    let o = slipmap(&["plot", a.to_str().unwrap(), "--signal", "grains-lowpass"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(a.join("tiny-grains-lowpass.svg")).unwrap().contains("through the sensor"));
+    let o = slipmap(&["plot", a.to_str().unwrap(), "--signal", "cover"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("expected grains, grains-lowpass or spring"), "{}", stderr(&o));
 }
 
 #[test]
@@ -316,4 +323,59 @@ fn relabel_rewrites_the_same_diagram_with_the_same_classifier_and_refuses_a_non_
     let o = slipmap(&["relabel", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no plan.json"), "{}", stderr(&o));
+}
+
+#[test]
+fn refinement_is_deterministic_and_adds_cells_only_between_differing_neighbours() {
+    let dir = tmp("refine");
+    let sweep = tiny(&dir, "tiny");
+    let (one, two) = (dir.join("one"), dir.join("two"));
+    for (out, jobs) in [(&one, "1"), (&two, "2")] {
+        let o = run_sweep(&sweep, out, &["--rates", "5,50", "--refine", "2", "--jobs", jobs]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let a = std::fs::read(one.join("diagram.json")).unwrap();
+    assert_eq!(a, std::fs::read(two.join("diagram.json")).unwrap());
+    let d: serde_json::Value = serde_json::from_slice(&a).unwrap();
+    let cells = d["cells"].as_array().unwrap();
+    for kc in [serde_json::json!(10.0), serde_json::json!("inf")] {
+        let row: Vec<&serde_json::Value> = cells.iter().filter(|c| c["kc"] == kc).collect();
+        let grid: Vec<&&serde_json::Value> = row.iter().filter(|c| c["refined"] != true).collect();
+        assert_eq!(grid.len(), 2, "{row:?}");
+        let refined = row.len() - 2;
+        // Round 1 adds √(5·50) = 15.8 only where the two grid cells differ; round 2 at most two more.
+        if grid[0]["region"] == grid[1]["region"] {
+            assert_eq!(refined, 0, "{row:?}");
+        } else {
+            assert!(row.iter().any(|c| c["rate"] == 15.8 && c["refined"] == true), "{row:?}");
+            assert!(refined <= 3);
+        }
+        // Rates ascend along the row (canonical order).
+        let rates: Vec<f64> = row.iter().map(|c| c["rate"].as_f64().unwrap()).collect();
+        assert!(rates.windows(2).all(|w| w[0] < w[1]), "{rates:?}");
+    }
+    // Refinement needs every cell's majority: refused with --shard.
+    let o = run_sweep(&sweep, &dir.join("shard"), &["--refine", "1", "--shard", "0/2"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--refine 1 with --shard"), "{}", stderr(&o));
+}
+
+#[test]
+fn dry_run_prints_the_adaptive_seeds_worst_case() {
+    let dir = tmp("dry");
+    let sweep = tiny(&dir, "tiny");
+    let out = dir.join("out");
+    let o = run_sweep(&sweep, &out, &["--dry-run", "--seeds", "2", "--max-seeds", "4"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(text.contains("6 points × 2 seed(s) (seeds 1…2, up to 4 while undecided)"), "{text}");
+    // 12 cell lines, then the total: the worst case (4 seeds a cell) is twice the first seeds'.
+    let number_before = |needle: &str| -> f64 {
+        let i = text.find(needle).unwrap_or_else(|| panic!("{needle:?} in {text}"));
+        text[..i].split_whitespace().last().unwrap().parse().unwrap()
+    };
+    let first = number_before("core-seconds for the first seeds");
+    let worst = number_before("core-seconds (");
+    assert!(first > 0.0 && (worst - 2.0 * first).abs() <= 1.5, "first {first}, worst {worst}");
+    assert!(!out.exists(), "a dry run writes nothing");
 }

@@ -111,6 +111,7 @@ where
     let signal = match d.signal {
         SignalChoice::Grains => "grains' force",
         SignalChoice::Spring => "spring force",
+        SignalChoice::GrainsLowpass => "grains' force through the sensor",
     };
     let mut chart = ChartBuilder::on(&left)
         .caption(format!("{} ({} fidelity, {signal})", d.title, d.fidelity), ("sans-serif", 20))

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
-use slipmap_classify::{classify, Region, ShearSignal, Streaming, Thresholds};
+use slipmap_classify::{classify, Region, ShearSignal, Streaming};
 use slipmap_engine::{engine_from_packing, shear_engine, CsvSink, Plan, Stiffness, Tee};
 
 use crate::error::{Error, IoPath, Result};
@@ -35,6 +35,12 @@ pub struct CellRecord {
     pub confidence_grains: f64,
     pub region_spring: Region,
     pub confidence_spring: f64,
+    /// Region and confidence of the grains' force through the sensor's bandwidth (`key.label`
+    /// names it); undetermined in records labelled before it existed (they are relabelled).
+    #[serde(default = "undetermined")]
+    pub region_lowpass: Region,
+    #[serde(default)]
+    pub confidence_lowpass: f64,
     pub planned_s: f64,
     pub sim_time_s: f64,
     pub discarded_s: f64,
@@ -49,6 +55,8 @@ pub struct CellRecord {
     /// The classifier reports (JSON schema `slipmap_classify::SCHEMA`).
     pub report_grains: serde_json::Value,
     pub report_spring: serde_json::Value,
+    #[serde(default)]
+    pub report_lowpass: serde_json::Value,
     /// The resolved scene (TOML).
     pub scene: String,
     /// Both keys in full: what the signal and what the labels depend on. `hash` is the simulation
@@ -67,7 +75,11 @@ pub enum RunStatus {
     Failed,
 }
 
-/// The labels of one stored signal: region, confidence and report of both forces.
+fn undetermined() -> Region {
+    Region::Undetermined
+}
+
+/// The labels of one stored signal: region, confidence and report of its three signals.
 struct Labels {
     region_grains: Region,
     confidence_grains: f64,
@@ -75,16 +87,52 @@ struct Labels {
     region_spring: Region,
     confidence_spring: f64,
     report_spring: serde_json::Value,
+    region_lowpass: Region,
+    confidence_lowpass: f64,
+    report_lowpass: serde_json::Value,
 }
 
-/// Classify the stationary part (t > `discard_s`) of both forces of a cell's rows; a failed run,
-/// or one too short, is undetermined.
-fn label(rows: &[[f64; 7]], discard_s: f64, status: RunStatus, th: &Thresholds) -> Labels {
-    let (mut t, mut fg, mut fs_) = (Vec::new(), Vec::new(), Vec::new());
-    for v in rows.iter().filter(|v| v[0] > discard_s) {
+/// A force sensor's view of a signal sampled every `dt_s`: a second-order Butterworth low-pass
+/// at `cutoff_hz` (bilinear transform with prewarping, Q = 1/√2), run causally from the first
+/// sample, which it starts at rest on. At or above the Nyquist frequency the signal is returned
+/// as it is (the sensor sees all the record holds). Deterministic: one pass in sample order.
+pub fn sensor_lowpass(x: &[f64], dt_s: f64, cutoff_hz: f64) -> Vec<f64> {
+    let fs = 1.0 / dt_s;
+    if x.is_empty() || !(cutoff_hz > 0.0 && cutoff_hz < 0.5 * fs) {
+        return x.to_vec();
+    }
+    let k = (std::f64::consts::PI * cutoff_hz / fs).tan();
+    let q = std::f64::consts::FRAC_1_SQRT_2;
+    let norm = 1.0 / (1.0 + k / q + k * k);
+    let b0 = k * k * norm;
+    let (b1, b2) = (2.0 * b0, b0);
+    let a1 = 2.0 * (k * k - 1.0) * norm;
+    let a2 = (1.0 - k / q + k * k) * norm;
+    let (mut x1, mut x2, mut y1, mut y2) = (x[0], x[0], x[0], x[0]);
+    x.iter()
+        .map(|&x0| {
+            let y0 = b0 * x0 + b1 * x1 + b2 * x2 - a1 * y1 - a2 * y2;
+            (x2, x1, y2, y1) = (x1, x0, y1, y0);
+            y0
+        })
+        .collect()
+}
+
+/// Classify the stationary part (t > `discard_s`) of a cell's rows: the grains' force raw and
+/// through the labeller's sensor bandwidth (filtered over the whole record, so the filter's start
+/// lies in the discarded part), and the spring force. A failed run, or one too short, is
+/// undetermined. `cycle_s`: the cell's expected cycle (for a bandwidth given per cycle).
+fn label(rows: &[[f64; 7]], discard_s: f64, cycle_s: f64, status: RunStatus, labeller: &Labeller) -> Labels {
+    let th = &labeller.thresholds;
+    let row_dt = if rows.len() > 1 { (rows[rows.len() - 1][0] - rows[0][0]) / (rows.len() - 1) as f64 } else { 1.0 };
+    let all_grains: Vec<f64> = rows.iter().map(|v| v[1]).collect();
+    let seen = sensor_lowpass(&all_grains, row_dt, labeller.bandwidth.cutoff_hz(cycle_s));
+    let (mut t, mut fg, mut fs_, mut fl) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (v, l) in rows.iter().zip(&seen).filter(|(v, _)| v[0] > discard_s) {
         t.push(v[0]);
         fg.push(v[1]);
         fs_.push(v[3]);
+        fl.push(*l);
     }
     let judge = |f: &[f64]| -> (Region, f64, serde_json::Value) {
         if f.len() < slipmap_classify::MIN_SAMPLES || status != RunStatus::Ok {
@@ -96,21 +144,26 @@ fn label(rows: &[[f64; 7]], discard_s: f64, status: RunStatus, th: &Thresholds) 
     };
     let (region_grains, confidence_grains, report_grains) = judge(&fg);
     let (region_spring, confidence_spring, report_spring) = judge(&fs_);
-    Labels { region_grains, confidence_grains, report_grains, region_spring, confidence_spring, report_spring }
+    let (region_lowpass, confidence_lowpass, report_lowpass) = judge(&fl);
+    Labels { region_grains, confidence_grains, report_grains, region_spring, confidence_spring, report_spring, region_lowpass, confidence_lowpass, report_lowpass }
 }
 
 impl CellRecord {
     /// Label this cell again from its stored signal (`csv`, the bytes of `cells/<hash>.csv`)
     /// with `labeller`, and record the new label key.
     pub fn relabel(&mut self, csv: &[u8], labeller: &Labeller) {
-        let l = label(&parse_cell_rows(&String::from_utf8_lossy(csv)), self.discarded_s, self.status, &labeller.thresholds);
+        let cycle_s = self.key.simulation.run_length.cycle_s;
+        let l = label(&parse_cell_rows(&String::from_utf8_lossy(csv)), self.discarded_s, cycle_s, self.status, labeller);
         self.region_grains = l.region_grains;
         self.confidence_grains = l.confidence_grains;
         self.report_grains = l.report_grains;
         self.region_spring = l.region_spring;
         self.confidence_spring = l.confidence_spring;
         self.report_spring = l.report_spring;
-        self.key.label = LabelKey { signal_sha256: signal_digest(csv), classifier: labeller.id() };
+        self.region_lowpass = l.region_lowpass;
+        self.confidence_lowpass = l.confidence_lowpass;
+        self.report_lowpass = l.report_lowpass;
+        self.key.label = LabelKey { signal_sha256: signal_digest(csv), classifier: labeller.id(), bandwidth: Some(labeller.bandwidth) };
         self.label_hash = self.key.label.hash();
     }
 }
@@ -157,6 +210,7 @@ impl CellRecord {
         match s {
             SignalChoice::Grains => (self.region_grains, self.confidence_grains),
             SignalChoice::Spring => (self.region_spring, self.confidence_spring),
+            SignalChoice::GrainsLowpass => (self.region_lowpass, self.confidence_lowpass),
         }
     }
 }
@@ -189,11 +243,11 @@ pub fn run_cell(cell: &Cell, sweep: &str, store: &Store, packings: &Packings, la
     // Classify the stationary part of both forces from the written signal.
     let bytes = fs::read(&csv_tmp).reading(&csv_tmp)?;
     let rows = parse_cell_rows(&String::from_utf8_lossy(&bytes));
-    let l = label(&rows, cell.discard_s, status, &labeller.thresholds);
+    let l = label(&rows, cell.discard_s, cell.cycle_s, status, labeller);
     let y: Vec<f64> = rows.iter().filter(|v| v[0] > cell.discard_s).map(|v| v[5]).collect();
     let d = cell.scene.cell.diameter_cm;
     fs::rename(&csv_tmp, store.cell_csv(&cell.hash)).map_err(|source| Error::Rename { path: store.cell_csv(&cell.hash), source })?;
-    let label_key = LabelKey { signal_sha256: signal_digest(&bytes), classifier: labeller.id() };
+    let label_key = LabelKey { signal_sha256: signal_digest(&bytes), classifier: labeller.id(), bandwidth: Some(labeller.bandwidth) };
     Ok(CellRecord {
         hash: cell.hash.clone(),
         rules: CELL_RULES.into(),
@@ -208,6 +262,8 @@ pub fn run_cell(cell: &Cell, sweep: &str, store: &Store, packings: &Packings, la
         confidence_grains: l.confidence_grains,
         region_spring: l.region_spring,
         confidence_spring: l.confidence_spring,
+        region_lowpass: l.region_lowpass,
+        confidence_lowpass: l.confidence_lowpass,
         planned_s: pf.shear_steps as f64 * pf.dt_s,
         sim_time_s: sim_time,
         discarded_s: cell.discard_s,
@@ -218,6 +274,7 @@ pub fn run_cell(cell: &Cell, sweep: &str, store: &Store, packings: &Packings, la
         cover_drift_d: if y.len() > 1 { (y[y.len() - 1] - y[0]) / d } else { 0.0 },
         report_grains: l.report_grains,
         report_spring: l.report_spring,
+        report_lowpass: l.report_lowpass,
         scene: cell.scene.to_toml(),
         label_hash: label_key.hash(),
         key: CellKey { simulation: cell.key.clone(), label: label_key },
@@ -241,3 +298,32 @@ pub fn parse_cell_rows(text: &str) -> Vec<[f64; 7]> {
         .collect()
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::sensor_lowpass;
+
+    /// The steady amplitude of a sine of `f` Hz through the low-pass (last quarter of 40 periods).
+    fn gain(f: f64, cutoff: f64) -> f64 {
+        let dt = 1e-4;
+        let n = (40.0 / f / dt) as usize;
+        let x: Vec<f64> = (0..n).map(|i| (2.0 * std::f64::consts::PI * f * i as f64 * dt).sin()).collect();
+        let y = sensor_lowpass(&x, dt, cutoff);
+        y[3 * n / 4..].iter().fold(0.0f64, |m, v| m.max(v.abs()))
+    }
+
+    #[test]
+    fn the_sensor_passes_slow_cycles_and_removes_fast_spikes_as_a_butterworth_does() {
+        // |H(f)| = 1/√(1 + (f/fc)⁴) for a second-order Butterworth (bilinear: close below fs/10).
+        for (f, want) in [(10.0, 1.0 / (1.0f64 + 1e-4).sqrt()), (100.0, std::f64::consts::FRAC_1_SQRT_2), (1000.0, 1.0 / (1.0f64 + 1e4).sqrt())] {
+            let g = gain(f, 100.0);
+            assert!((g - want).abs() < 0.01 * want.max(0.01) + 2e-3, "{f} Hz: gain {g}, expected {want}");
+        }
+        // A constant passes unchanged from the first sample (the filter starts at rest on it).
+        let c = sensor_lowpass(&[2.5; 100], 1e-3, 10.0);
+        assert!(c.iter().all(|v| (v - 2.5).abs() < 1e-12));
+        // At or above Nyquist: the record as it is.
+        let x = [1.0, -1.0, 3.0];
+        assert_eq!(sensor_lowpass(&x, 1e-3, 500.0), x.to_vec());
+    }
+}

@@ -10,7 +10,7 @@ use slipmap_engine::Stiffness;
 
 use crate::cell::{kc_serde, CellRecord};
 use crate::error::{Error, IoPath, Result};
-use crate::key::{ClassifierId, Labeller};
+use crate::key::{Bandwidth, ClassifierId, Labeller};
 use crate::cell::RunStatus;
 use crate::ensemble::{CellRegion, EnsembleRule, Tally};
 use crate::runner::Ensemble;
@@ -29,6 +29,8 @@ pub struct Diagram {
     pub cell_rules: String,
     /// The classifier that labelled every cell: its version and the digest of its thresholds.
     pub classifier: ClassifierId,
+    /// The sensor bandwidth of the `grains-lowpass` labels.
+    pub sensor_bandwidth: Bandwidth,
     /// How many seeds a cell runs and when it adds one (crate::ensemble).
     pub ensemble: EnsembleRule,
     /// One cell per (K_c, rate), in canonical order (K_c, ∞ last, then rate).
@@ -58,6 +60,8 @@ pub struct DiagramCell {
     pub agreement_grains: f64,
     pub region_spring: CellRegion,
     pub agreement_spring: f64,
+    pub region_lowpass: CellRegion,
+    pub agreement_lowpass: f64,
     /// The seeds in order: their labels and how their runs went.
     pub seeds: Vec<SeedLabel>,
 }
@@ -73,6 +77,8 @@ pub struct SeedLabel {
     pub confidence_grains: f64,
     pub region_spring: Region,
     pub confidence_spring: f64,
+    pub region_lowpass: Region,
+    pub confidence_lowpass: f64,
     pub status: RunStatus,
     pub sim_time_s: f64,
     pub discarded_s: f64,
@@ -89,6 +95,7 @@ impl DiagramCell {
         let main = Tally::of(&labels(signal));
         let grains = Tally::of(&labels(SignalChoice::Grains));
         let spring = Tally::of(&labels(SignalChoice::Spring));
+        let lowpass = Tally::of(&labels(SignalChoice::GrainsLowpass));
         DiagramCell {
             kc: point.kc,
             rate: point.rate,
@@ -101,6 +108,8 @@ impl DiagramCell {
             agreement_grains: grains.share(),
             region_spring: spring.region(),
             agreement_spring: spring.share(),
+            region_lowpass: lowpass.region(),
+            agreement_lowpass: lowpass.share(),
             seeds: records
                 .iter()
                 .map(|r| {
@@ -113,6 +122,8 @@ impl DiagramCell {
                         confidence_grains: r.confidence_grains,
                         region_spring: r.region_spring,
                         confidence_spring: r.confidence_spring,
+                        region_lowpass: r.region_lowpass,
+                        confidence_lowpass: r.confidence_lowpass,
                         status: r.status,
                         sim_time_s: r.sim_time_s,
                         discarded_s: r.discarded_s,
@@ -138,6 +149,7 @@ pub struct DiagramHead {
     pub fidelity: String,
     pub signal: SignalChoice,
     pub classifier: ClassifierId,
+    pub bandwidth: Bandwidth,
     pub ensemble: EnsembleRule,
 }
 
@@ -150,6 +162,7 @@ impl DiagramHead {
             fidelity: plan.fidelity_name.clone(),
             signal: plan.signal,
             classifier: labeller.id(),
+            bandwidth: labeller.bandwidth,
             ensemble: plan.ensemble,
         }
     }
@@ -173,8 +186,35 @@ pub fn diagram_from(head: DiagramHead, ensembles: &[Ensemble]) -> Diagram {
         engine_version: slipmap_engine::ENGINE_VERSION.into(),
         cell_rules: CELL_RULES.into(),
         classifier: head.classifier,
+        sensor_bandwidth: head.bandwidth,
         ensemble: head.ensemble,
         cells,
+    }
+}
+
+impl Diagram {
+    /// The same diagram classified by another of its three signals: every cell's region,
+    /// agreement and decision from its seeds' labels of `signal` (all three are in every cell).
+    pub fn for_signal(&self, signal: SignalChoice) -> Diagram {
+        let mut d = self.clone();
+        d.signal = signal;
+        for c in &mut d.cells {
+            let labels: Vec<Region> = c
+                .seeds
+                .iter_mut()
+                .map(|s| {
+                    (s.region, s.confidence) = match signal {
+                        SignalChoice::Grains => (s.region_grains, s.confidence_grains),
+                        SignalChoice::Spring => (s.region_spring, s.confidence_spring),
+                        SignalChoice::GrainsLowpass => (s.region_lowpass, s.confidence_lowpass),
+                    };
+                    s.region
+                })
+                .collect();
+            let t = Tally::of(&labels);
+            (c.region, c.agreement, c.decided) = (t.region(), t.share(), t.decided(self.ensemble.wilson_z));
+        }
+        d
     }
 }
 

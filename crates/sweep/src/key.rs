@@ -34,16 +34,55 @@ impl ClassifierId {
     }
 }
 
+/// The bandwidth of the force sensor through which the grains' force is also classified
+/// (`grains-lowpass`, README "What is classified"): the cutoff of a second-order Butterworth
+/// low-pass (crate::cell::sensor_lowpass).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Bandwidth {
+    /// Cutoff = this many times the cell's expected stick-slip frequency 1/T
+    /// (`sweep_plan::run_length`): the sensor follows that many harmonics of a cycle.
+    PerCycle(f64),
+    /// Cutoff in Hz, whatever the cell.
+    Hz(f64),
+}
+
+impl Bandwidth {
+    /// The cutoff (Hz) for a cell whose expected cycle is `cycle_s` (s).
+    pub fn cutoff_hz(self, cycle_s: f64) -> f64 {
+        match self {
+            Bandwidth::PerCycle(k) => k / cycle_s,
+            Bandwidth::Hz(f) => f,
+        }
+    }
+}
+
+/// The sweeps' sensor: ten harmonics of the expected cycle. It keeps a stick-slip sawtooth's shape
+/// and removes the millisecond contact spikes of cycles longer than about 0.1 s.
+pub const SENSOR_BANDWIDTH: Bandwidth = Bandwidth::PerCycle(10.0);
+
 /// The classifier that labels a sweep's stored signals (the default one unless a caller, a test
-/// say, passes other thresholds).
-#[derive(Clone, Debug, Default, PartialEq)]
+/// say, passes other thresholds), and the sensor bandwidth of the low-passed grains' force.
+#[derive(Clone, Debug, PartialEq)]
 pub struct Labeller {
     pub thresholds: Thresholds,
+    pub bandwidth: Bandwidth,
+}
+
+impl Default for Labeller {
+    fn default() -> Labeller {
+        Labeller { thresholds: Thresholds::default(), bandwidth: SENSOR_BANDWIDTH }
+    }
 }
 
 impl Labeller {
     pub fn id(&self) -> ClassifierId {
         ClassifierId::of(&self.thresholds)
+    }
+
+    /// Whether labels of `key` are this labeller's (same classifier and sensor bandwidth).
+    pub fn made(&self, key: &LabelKey) -> bool {
+        key.classifier == self.id() && key.bandwidth == Some(self.bandwidth)
     }
 }
 
@@ -87,6 +126,10 @@ pub struct LabelKey {
     /// SHA-256 of the cell's signal file (64 hex digits).
     pub signal_sha256: String,
     pub classifier: ClassifierId,
+    /// The sensor bandwidth of the low-passed grains' force; none in cells labelled before it
+    /// existed (they are relabelled).
+    #[serde(default)]
+    pub bandwidth: Option<Bandwidth>,
 }
 
 /// Both keys, as a cell records them.

@@ -68,7 +68,7 @@ pub use diagram::{Diagram, DiagramCell, DiagramHead, SeedLabel};
 pub use ensemble::{CellRegion, EnsembleRule, Tally};
 pub use runner::{Ensemble, EnsemblesRun};
 pub use error::{Error, Result};
-pub use key::{CellKey, ClassifierId, LabelKey, Labeller, SimulationKey};
+pub use key::{Bandwidth, CellKey, ClassifierId, LabelKey, Labeller, SimulationKey, SENSOR_BANDWIDTH};
 pub use stopping::{HoldRule, SWEEP_HOLD};
 pub use store::{relabel, PlanFile, PlanPoint, Store};
 pub use sweep_plan::{Cell, Fidelity, GridOverride, Point, SignalChoice, SweepError, SweepFile, SweepPlan, BUILTIN};

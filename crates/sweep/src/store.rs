@@ -63,7 +63,7 @@ impl Store {
     /// Relabel `rec` from its stored signal with `labeller` and store it, unless its labels
     /// already are `labeller`'s (or `force`). Returns whether it relabelled.
     pub fn update_labels(&self, rec: &mut CellRecord, labeller: &Labeller, force: bool) -> Result<bool> {
-        if !force && rec.key.label.classifier == labeller.id() {
+        if !force && labeller.made(&rec.key.label) {
             return Ok(false);
         }
         let csv = self.cell_csv(&rec.hash);
@@ -76,7 +76,7 @@ impl Store {
     /// Relabel `rec` from its stored signal with `labeller` unless its labels already are
     /// `labeller`'s, without writing anything (a shard being merged stays as it is).
     pub fn label_in_memory(&self, rec: &mut CellRecord, labeller: &Labeller) -> Result<()> {
-        if rec.key.label.classifier != labeller.id() {
+        if !labeller.made(&rec.key.label) {
             let csv = self.cell_csv(&rec.hash);
             rec.relabel(&fs::read(&csv).reading(&csv)?, labeller);
         }
@@ -211,6 +211,7 @@ impl PlanFile {
             fidelity: self.fidelity.clone(),
             signal: self.signal,
             classifier: labeller.id(),
+            bandwidth: labeller.bandwidth,
             ensemble: self.ensemble,
         }
     }

@@ -64,6 +64,27 @@ pub enum SignalChoice {
     Grains,
     /// The spring force: what an experiment records.
     Spring,
+    /// The grains' force seen through a force sensor's bandwidth (`key::SENSOR_BANDWIDTH`).
+    #[serde(rename = "grains-lowpass")]
+    GrainsLowpass,
+}
+
+impl SignalChoice {
+    pub const ALL: [SignalChoice; 3] = [SignalChoice::Grains, SignalChoice::GrainsLowpass, SignalChoice::Spring];
+
+    /// The name in sweep files, diagrams and `--signal`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SignalChoice::Grains => "grains",
+            SignalChoice::Spring => "spring",
+            SignalChoice::GrainsLowpass => "grains-lowpass",
+        }
+    }
+
+    /// A `--signal` value; Err says what is accepted.
+    pub fn parse(s: &str) -> Result<SignalChoice, String> {
+        SignalChoice::ALL.into_iter().find(|c| c.name() == s).ok_or_else(|| format!("--signal {s}: expected grains, grains-lowpass or spring"))
+    }
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Default)]

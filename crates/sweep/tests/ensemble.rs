@@ -149,3 +149,33 @@ fn ensembles_grow_from_stored_cells_as_the_rule_says_and_name_a_missing_seed() {
     assert_eq!(e.unwrap_err(), "h3");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn refinement_adds_the_log_midpoint_where_neighbouring_majorities_differ() {
+    let dir = std::env::temp_dir().join(format!("slipmap-refine-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let store = Store::new(&dir);
+    let plan = SweepPlan::new(SweepFile::from_str(ONE, "one").unwrap(), "one", "quick", &GridOverride::default()).unwrap();
+    let template = runner::run_ensembles(&plan, &plan.points, &store, 1, &Labeller::default(), &()).unwrap().ensembles[0].records[0].clone();
+    let _ = std::fs::remove_dir_all(&dir);
+    use Region::*;
+    let k10 = Stiffness::Finite(10.0);
+    let ens = |kc: Stiffness, rate: f64, labels: &[Region]| runner::Ensemble { point: Point { kc, rate, refined: false }, records: records(&template, labels) };
+    let ensembles = vec![
+        ens(k10, 1.0, &[II, II, II]),
+        ens(k10, 10.0, &[II, II, V]),
+        ens(k10, 100.0, &[V, V, V]),
+        ens(k10, 1000.0, &[V, II, III]), // mixed: differs from V
+        ens(Stiffness::Infinite, 1.0, &[I, I, I]),
+        ens(Stiffness::Infinite, 10.0, &[I, I, I]),
+    ];
+    // The planned points of the sweep are (∞, 20): none of these, so every midpoint is new.
+    let new = runner::boundary_points(&ensembles, &plan);
+    let rates: Vec<(Stiffness, f64)> = new.iter().map(|p| (p.kc, p.rate)).collect();
+    assert_eq!(rates, vec![(k10, 31.6), (k10, 316.0)]);
+    assert!(new.iter().all(|p| p.refined));
+    // The same answer whatever order the ensembles come in.
+    let mut shuffled = ensembles.clone();
+    shuffled.reverse();
+    assert_eq!(runner::boundary_points(&shuffled, &plan), new);
+}

@@ -69,7 +69,7 @@ fn a_threshold_change_relabels_every_cell_and_simulates_none() {
     assert_eq!(d1.classifier, default.id());
 
     // Other thresholds, passed in (no global): a stricter periodicity test, fewer events needed.
-    let other = Labeller { thresholds: Thresholds { autocorrelation: 0.9, min_events: 4, min_cycles: 3, ..Thresholds::default() } };
+    let other = Labeller { thresholds: Thresholds { autocorrelation: 0.9, min_events: 4, min_cycles: 3, ..Thresholds::default() }, ..Labeller::default() };
     assert_ne!(other.id(), default.id());
     let second = runner::run_cells(&plan, &cells, &store, 2, &other, &()).unwrap();
     assert_eq!(second.simulated, 0, "a classifier change must not simulate");
@@ -110,4 +110,39 @@ fn the_simulation_key_holds_the_stop_rule_and_the_label_key_the_classifier() {
     let plan_off = SweepPlan::new(SweepFile::from_str(&off, "tiny").unwrap(), "tiny", "quick", &GridOverride::default()).unwrap();
     assert!(plan_off.cells[0].key.stop.is_none());
     assert_ne!(plan_off.cells[0].hash, c.hash);
+}
+
+#[test]
+fn a_cell_labelled_before_the_sensor_signal_is_relabelled_with_all_three_labels() {
+    let store = Store::new(tmp("lowpass"));
+    let plan = SweepPlan::new(SweepFile::from_str(TINY, "tiny").unwrap(), "tiny", "quick", &GridOverride::default()).unwrap();
+    let cells: Vec<_> = plan.cells.iter().take(1).collect();
+    let labeller = Labeller::default();
+    let first = runner::run_cells(&plan, &cells, &store, 1, &labeller, &()).unwrap();
+    let rec = &first.records[0];
+    assert_eq!(rec.key.label.bandwidth, Some(slipmap_sweep::SENSOR_BANDWIDTH));
+    // The low-passed label is the classifier's answer on the stored signal through the sensor,
+    // filtered here from the CSV (10 harmonics of the cell's expected cycle).
+    let rows = parse_cell_rows(&std::fs::read_to_string(store.cell_csv(&rec.hash)).unwrap());
+    let dt = (rows[rows.len() - 1][0] - rows[0][0]) / (rows.len() - 1) as f64;
+    let cutoff = 10.0 / rec.key.simulation.run_length.cycle_s;
+    let seen = slipmap_sweep::cell::sensor_lowpass(&rows.iter().map(|v| v[1]).collect::<Vec<_>>(), dt, cutoff);
+    let kept: Vec<usize> = (0..rows.len()).filter(|&i| rows[i][0] > rec.discarded_s).collect();
+    let t0 = rows[kept[0]][0];
+    let sig = ShearSignal { t0, dt: (rows[*kept.last().unwrap()][0] - t0) / (kept.len() - 1) as f64, values: kept.iter().map(|&i| seen[i]).collect() };
+    assert_eq!(rec.report_lowpass, serde_json::to_value(classify(&sig, &Thresholds::default())).unwrap());
+    assert_eq!(rec.region(slipmap_sweep::SignalChoice::GrainsLowpass).0, rec.region_lowpass);
+    // A record as labelled before the sensor signal existed: no bandwidth, no low-passed label.
+    let path = store.cell_json(&rec.hash);
+    let mut old: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    for k in ["region_lowpass", "confidence_lowpass", "report_lowpass"] {
+        old.as_object_mut().unwrap().remove(k);
+    }
+    old["key"]["label"].as_object_mut().unwrap().remove("bandwidth");
+    std::fs::write(&path, serde_json::to_vec(&old).unwrap()).unwrap();
+    let again = runner::run_cells(&plan, &cells, &store, 1, &labeller, &()).unwrap();
+    assert_eq!((again.simulated, again.relabelled), (0, 1), "relabelled, not simulated");
+    assert_eq!(again.records[0].report_lowpass, rec.report_lowpass);
+    assert_eq!(again.records[0].key.label, rec.key.label);
+    let _ = std::fs::remove_dir_all(&store.dir);
 }

@@ -7,7 +7,7 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::Args;
 use slipmap_classify::Region;
-use slipmap_sweep::{diagram, runner, CellRecord, Labeller, PlanFile, Store};
+use slipmap_sweep::{diagram, runner, CellRecord, Labeller, PlanFile, SignalChoice, Store};
 
 use crate::cmd::sweep::{kd_of, load_plan_under, GridArgs, SeedArgs};
 use crate::Failure;
@@ -67,6 +67,12 @@ pub fn figures(a: FiguresArgs) -> Result<(), Failure> {
         let d = diagram::diagram(&plan, &run.ensembles, &labeller);
         diagram::write_diagram(&dir, &d)?;
         slipmap_plot::diagram::plot_diagram(&d, &dir.join(fig), Some(kd_of(&plan)))?;
+        if fig == "fig1" {
+            // Figure 1 under the other two signals too (README "What is classified").
+            for other in SignalChoice::ALL.into_iter().filter(|s| *s != d.signal) {
+                slipmap_plot::diagram::plot_diagram(&d.for_signal(other), &dir.join(format!("{fig}-{}", other.name())), Some(kd_of(&plan)))?;
+            }
+        }
         timing.push((fig, t_fig.elapsed().as_secs_f64()));
         if !a.quiet {
             crate::cmd::sweep::summarise(fig, &run, t_fig.elapsed().as_secs_f64());

@@ -24,8 +24,9 @@ pub struct GridArgs {
     pub rates: Option<Vec<f64>>,
     #[command(flatten)]
     pub seeds: SeedArgs,
-    /// Which force the diagram classifies: grains (default, the paper's) or spring.
-    #[arg(long, value_name = "grains|spring")]
+    /// Which signal the diagram classifies: grains (the grains' force, the paper's), grains-lowpass
+    /// (it through the sensor's bandwidth) or spring; every cell keeps all three labels.
+    #[arg(long, value_name = "grains|grains-lowpass|spring")]
     pub signal: Option<String>,
 }
 
@@ -53,12 +54,7 @@ impl GridArgs {
                 v.iter().map(|s| crate::scene_args::parse_kc(s)).collect::<Result<Vec<_>, _>>()?,
             ),
         };
-        let signal = match self.signal.as_deref() {
-            None => None,
-            Some("grains") => Some(SignalChoice::Grains),
-            Some("spring") => Some(SignalChoice::Spring),
-            Some(o) => return Err(input_error(anyhow!("--signal {o}: expected grains or spring"))),
-        };
+        let signal = self.signal.as_deref().map(SignalChoice::parse).transpose().map_err(|e| input_error(anyhow!(e)))?;
         Ok(GridOverride { kc, rates: self.rates.clone(), seeds: self.seeds.seeds, max_seeds: self.seeds.max_seeds, seed_base: self.seeds.seed_base, signal })
     }
 
