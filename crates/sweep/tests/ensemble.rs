@@ -2,6 +2,9 @@
 //! single-seed sweeps gave them, so stored cells are reused; seeds are B+1 … B+N; an ensemble is
 //! grown from stored cells exactly as the runner grows it.
 
+mod common;
+use common::TINY;
+
 use slipmap_classify::Region;
 use slipmap_engine::{Scene, Stiffness, ENGINE_VERSION};
 use slipmap_sweep::diagram::ensemble_from_store;
@@ -76,29 +79,17 @@ fn a_cap_below_the_first_seeds_is_refused_naming_the_field() {
     assert!(e.contains("fig1.toml") && e.contains("[fidelity.full]") && e.contains("max_seeds >= seeds"), "{e}");
 }
 
-/// 60 grains, short runs: one point.
-const ONE: &str = r#"name = "one"
-title = "one point"
-[scene]
-preset = "paper"
-[scene.cell]
-mobile_disks = 60
-disks_per_row = 10
-[scene.packing]
-settle_s = 0.3
-relax_s = 0.05
-cover_settle_s = 0.1
-[grid]
-kc_g_s2 = ["inf"]
-rate_d_s = [20.0]
-[fidelity.quick]
-dt_fraction = 50.0
-cycles = 4.0
-min_duration_s = 0.6
-max_duration_s = 1.0
-seeds = 1
-early_stop = true
-"#;
+/// One real record: the tiny sweep's cell at K_c = ∞, 50 d/s, seed 1, run into a folder that is
+/// removed again.
+fn template_record(name: &str) -> CellRecord {
+    let dir = std::env::temp_dir().join(format!("slipmap-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let ov = GridOverride { kc: Some(vec![Stiffness::Infinite]), rates: Some(vec![50.0]), ..Default::default() };
+    let plan = SweepPlan::new(SweepFile::from_str(TINY, "tiny").unwrap(), "tiny", "quick", &ov).unwrap();
+    let run = runner::run_ensembles(&plan, &plan.points, &Store::new(&dir), 1, &Labeller::default(), &()).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    run.ensembles[0].records[0].clone()
+}
 
 /// One real record, cloned into an ensemble whose seeds show `labels`.
 fn records(template: &CellRecord, labels: &[Region]) -> Vec<CellRecord> {
@@ -111,14 +102,9 @@ fn records(template: &CellRecord, labels: &[Region]) -> Vec<CellRecord> {
 
 #[test]
 fn ensembles_grow_from_stored_cells_as_the_rule_says_and_name_a_missing_seed() {
-    let dir = std::env::temp_dir().join(format!("slipmap-ensemble-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let store = Store::new(&dir);
-    let plan = SweepPlan::new(SweepFile::from_str(ONE, "one").unwrap(), "one", "quick", &GridOverride::default()).unwrap();
-    let run = runner::run_ensembles(&plan, &plan.points, &store, 1, &Labeller::default(), &()).unwrap();
-    let template = run.ensembles[0].records[0].clone();
+    let template = template_record("ensemble");
     let rule = EnsembleRule::new(3, 5, 0);
-    let p = Point { kc: Stiffness::Infinite, rate: 20.0, refined: false };
+    let p = Point { kc: Stiffness::Infinite, rate: 50.0, refined: false };
     let hashes: Vec<String> = (0..5).map(|i| format!("h{i}")).collect();
     use Region::*;
     for (labels, used) in [
@@ -147,17 +133,12 @@ fn ensembles_grow_from_stored_cells_as_the_rule_says_and_name_a_missing_seed() {
     let recs = records(&template, &[II, V, II]);
     let e = ensemble_from_store(&p, &hashes, &rule, SignalChoice::Grains, |h| recs.iter().find(|r| r.hash == h).cloned());
     assert_eq!(e.unwrap_err(), "h3");
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn refinement_adds_the_log_midpoint_where_neighbouring_majorities_differ() {
-    let dir = std::env::temp_dir().join(format!("slipmap-refine-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let store = Store::new(&dir);
-    let plan = SweepPlan::new(SweepFile::from_str(ONE, "one").unwrap(), "one", "quick", &GridOverride::default()).unwrap();
-    let template = runner::run_ensembles(&plan, &plan.points, &store, 1, &Labeller::default(), &()).unwrap().ensembles[0].records[0].clone();
-    let _ = std::fs::remove_dir_all(&dir);
+    let template = template_record("refine");
+    let plan = SweepPlan::new(SweepFile::from_str(TINY, "tiny").unwrap(), "tiny", "quick", &GridOverride::default()).unwrap();
     use Region::*;
     let k10 = Stiffness::Finite(10.0);
     let ens = |kc: Stiffness, rate: f64, labels: &[Region]| runner::Ensemble { point: Point { kc, rate, refined: false }, records: records(&template, labels) };
@@ -169,7 +150,7 @@ fn refinement_adds_the_log_midpoint_where_neighbouring_majorities_differ() {
         ens(Stiffness::Infinite, 1.0, &[I, I, I]),
         ens(Stiffness::Infinite, 10.0, &[I, I, I]),
     ];
-    // The planned points of the sweep are (∞, 20): none of these, so every midpoint is new.
+    // The tiny sweep's points are K_c 10 and ∞ at 5 and 50 d/s: none of the midpoints.
     let new = runner::boundary_points(&ensembles, &plan);
     let rates: Vec<(Stiffness, f64)> = new.iter().map(|p| (p.kc, p.rate)).collect();
     assert_eq!(rates, vec![(k10, 31.6), (k10, 316.0)]);

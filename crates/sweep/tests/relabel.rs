@@ -6,31 +6,10 @@ use std::path::PathBuf;
 
 use slipmap_classify::{classify, ShearSignal, Thresholds};
 use slipmap_sweep::cell::parse_cell_rows;
-use slipmap_sweep::{diagram, relabel, runner, CellRecord, GridOverride, Labeller, PlanFile, RunStatus, Store, SweepFile, SweepPlan};
+mod common;
+use common::TINY;
 
-/// 60 grains, short runs: 2 K_c × 2 rates = 4 cells (early stopping on).
-const TINY: &str = r#"name = "tiny"
-title = "tiny relabel test"
-[scene]
-preset = "paper"
-[scene.cell]
-mobile_disks = 60
-disks_per_row = 10
-[scene.packing]
-settle_s = 0.3
-relax_s = 0.05
-cover_settle_s = 0.1
-[grid]
-kc_g_s2 = [10.0, "inf"]
-rate_d_s = [5.0, 50.0]
-[fidelity.quick]
-dt_fraction = 50.0
-cycles = 4.0
-min_duration_s = 0.6
-max_duration_s = 1.0
-seeds = 1
-early_stop = true
-"#;
+use slipmap_sweep::{diagram, relabel, runner, CellRecord, GridOverride, Labeller, PlanFile, RunStatus, Store, SweepFile, SweepPlan};
 
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("slipmap-relabel-{}-{name}", std::process::id()));
