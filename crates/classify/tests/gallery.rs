@@ -53,10 +53,10 @@ fn labels() -> Vec<(String, Region, String)> {
         .collect()
 }
 
-/// The issue's target. It FAILS today (34 of 53, 64.2 %; README, "Gallery"), so it is not run by
+/// The issue's target. It FAILS today (33 of 53, 62.3 %, classifier 2.2; README, "Gallery"), so it is not run by
 /// default: `cargo test -p slipmap-classify --test gallery -- --ignored --nocapture`.
 #[test]
-#[ignore = "fails: 34 of 53 (64.2 %) agree; the target is 90 % (issue 11 item 8, README 'Gallery')"]
+#[ignore = "fails: 33 of 53 (62.3 %) agree; the target is 90 % (issue 11 item 8, README 'Gallery')"]
 fn the_classifier_agrees_with_the_labels_by_eye_on_at_least_90_percent_of_the_gallery() {
     let th = Thresholds::default();
     let labels = labels();
@@ -122,5 +122,7 @@ fn classify_a_named_csv() {
     }
     let r = classify(&ShearSignal::from_pairs(&t, &f, path).unwrap(), &Thresholds::default());
     println!("{path} [{column}]: {} ({:.2}) slips {}: {}", r.region, r.confidence, r.slip_direction, r.reason);
-    println!("main {} secondary {} per cycle {} period {:?} ({:?}) acf {:?} trend {:?}", r.events, r.secondary_events, r.events_per_cycle, r.period, r.period_method, r.autocorrelation.value, r.loading_trend.value);
+    let mut d: Vec<usize> = r.detail.events.iter().map(|e| e.trough.abs_diff(e.peak)).collect();
+    d.sort();
+    println!("main {} secondary {} per cycle {} period {:?} ({:?}) acf {:?} trend {:?} median slip samples {:?} stages {} curved {:?}", r.events, r.secondary_events, r.events_per_cycle, r.period, r.period_method, r.autocorrelation.value, r.loading_trend.value, d.get(d.len() / 2), r.stages_tested, r.curved_fraction.value);
 }

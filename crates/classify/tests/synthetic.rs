@@ -108,6 +108,20 @@ fn loading_stage_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> f64 {
     right as f64 / n as f64
 }
 
+/// Share of the spike-train family (II by the definitions: not smooth) not labelled III, and the
+/// share labelled II.
+fn spike_train_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> (f64, f64) {
+    let n = (seeds.end - seeds.start) as f64;
+    let got: Vec<Region> = seeds.map(|seed| classify(&families::spike_train(seed).signal, th).region).collect();
+    (got.iter().filter(|&&r| r != Region::III).count() as f64 / n, got.iter().filter(|&&r| r == Region::II).count() as f64 / n)
+}
+
+/// Median samples from a main slip's peak to its trough.
+fn median_slip_samples(r: &slipmap_classify::Report) -> f64 {
+    let d: Vec<f64> = r.detail.events.iter().map(|e| e.trough.abs_diff(e.peak) as f64).collect();
+    slipmap_classify::features::quantile(&d, 0.5)
+}
+
 /// Calibration seeds and evaluation seeds never overlap.
 const CALIBRATION: std::ops::Range<u64> = 0..60;
 const EVALUATION: std::ops::Range<u64> = 1000..1100;
@@ -393,11 +407,24 @@ impl Split for f64 {
 fn calibration_set_under_the_defaults() {
     print(&outcomes(CALIBRATION, &Thresholds::default()), "calibration set (seeds 0-59), defaults");
     println!("one loading stage: {:.1} %", 100.0 * loading_stage_accuracy(CALIBRATION, &Thresholds::default()));
+    let (not_iii, ii) = spike_train_accuracy(CALIBRATION, &Thresholds::default());
+    println!("spike trains: {:.1} % not III, {:.1} % II", 100.0 * not_iii, 100.0 * ii);
+    let mut spike_slips: Vec<f64> = CALIBRATION.map(|seed| median_slip_samples(&classify(&families::spike_train(seed).signal, &Thresholds::default()))).collect();
+    spike_slips.sort_by(f64::total_cmp);
+    println!("spike trains: median slip samples {:?}", spike_slips);
     // How far the six outcomes' trends stay below the loading-stage threshold.
     for truth in TRUTHS {
         let most = CALIBRATION.map(|seed| classify(&generate(truth, seed).signal, &Thresholds::default()).loading_trend.value.unwrap_or(0.0)).fold(0.0, f64::max);
         println!("{truth}: largest loading trend {most:.2}");
     }
+    let mut slips: Vec<(f64, &str)> = CALIBRATION
+        .map(|seed| {
+            let l = generate(Region::III, seed);
+            (median_slip_samples(&classify(&l.signal, &Thresholds::default())), l.family)
+        })
+        .collect();
+    slips.sort_by(|a, b| a.0.total_cmp(&b.0));
+    println!("III: median slip samples, smallest ten: {:?}", &slips[..10]);
 }
 
 /// Per-cycle shape distances of one family signal (a diagnostic): DIAG=IV:11.

@@ -4,7 +4,8 @@
 //!
 //! - **V** regular in shape and time: a fixed-period sawtooth; a washboard with a shoulder (a
 //!   rebound inside the fall) in every cycle, or a small one in some; a harmonic-rich fixed form;
-//!   spring-driven stick-slip with a ringing after every slip at fixed waits; a sine.
+//!   spring-driven stick-slip with a ringing after every slip at fixed waits; a sine; the
+//!   washboard upside down (fast rise with a shoulder, slow fall: the grains' force on a cover).
 //! - **IV** regular in shape, irregular in time: the sawtooth with log-normal waits (constant
 //!   loading rate, so drops follow the waits), or spring-driven slips with ringing at varying waits.
 //! - **I** regular in time, irregular in shape: a fixed period whose every cycle has a different
@@ -22,6 +23,8 @@
 //! spikes, ADC quantisation, a linear drift, a weak mains line), each with probability ½.
 //! - **one loading stage** (truth `undetermined`, not one of the six outcomes): a ramp with no
 //!   slip, shorter than a cycle (its own test, not in the confusion table).
+//! - **spike trains** ([`spike_train`], truth II: not smooth, so not region III): a diagnostic
+//!   family, printed, not in the confusion table (classifier 2.2 calls most of them III).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -430,4 +433,37 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
         }
     }
     Labelled { signal: ShearSignal { t0: rng.gen_range(-10.0..10.0) * time_unit, dt: time_unit / per, values: v }, family }
+}
+
+/// A train of contact spikes (the grains' force on a cover at high rates: K_c = 10, 50 d/s in
+/// figure 1): each spike rises in 1–3 samples and decays exponentially over a few samples, at
+/// log-normal waits, with log-normal heights, on a noisy floor. Not smooth, so not the paper's
+/// region III whatever its decays look like; irregular in time and shape: II by the definitions.
+/// Its own family (not in the confusion table, so the six outcomes' seeds are unchanged).
+pub fn spike_train(seed: u64) -> Labelled {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x2545_F491_4F6C_DD1D) ^ 0x5b1e_7a11);
+    let amp = 10f64.powf(rng.gen_range(-3.0..3.0));
+    let time_unit = 10f64.powf(rng.gen_range(-3.0..2.0));
+    let spikes = rng.gen_range(100..400);
+    let wait = rng.gen_range(8.0..30.0);
+    let spread = rng.gen_range(0.3..0.8);
+    let tau = rng.gen_range(2.0..8.0);
+    let noise = amp * rng.gen_range(0.01..0.03);
+    // Spike onsets and heights first, then each sample sums what the spikes before it left.
+    let (mut onsets, mut t) = (Vec::new(), 0usize);
+    for _ in 0..spikes {
+        onsets.push((t, amp * lognormal(&mut rng, 0.5), rng.gen_range(1..=3usize)));
+        t += ((wait * lognormal(&mut rng, spread)) as usize).max(4);
+    }
+    let reach = (12.0 * tau) as usize;
+    let mut v = vec![0.0; t];
+    for &(start, h, rise) in &onsets {
+        for (j, y) in v.iter_mut().skip(start).take(reach).enumerate() {
+            *y += if j < rise { h * (j + 1) as f64 / rise as f64 } else { h * (-((j - rise + 1) as f64) / tau).exp() };
+        }
+    }
+    for y in &mut v {
+        *y += noise * gauss(&mut rng);
+    }
+    Labelled { signal: ShearSignal { t0: 0.0, dt: time_unit / wait, values: v }, family: "II spike train" }
 }
