@@ -55,9 +55,10 @@ pub fn series_rate(kc: f64, kd: f64, m: f64) -> f64 {
 }
 
 /// Marker size for a cell whose majority has share `agreement`: full (1) when every seed agrees,
-/// down to 0.3 at one half, so a split ensemble reads as a small marker.
+/// down to 0.4 at one half, so a split ensemble reads as a small marker (0.52 at 60 %, still
+/// larger than an undetermined cell's dot).
 pub fn agreement_scale(agreement: f64) -> f64 {
-    0.3 + 0.7 * ((agreement - 0.5) / 0.5).clamp(0.0, 1.0)
+    0.4 + 0.6 * ((agreement - 0.5) / 0.5).clamp(0.0, 1.0)
 }
 
 fn marker<DB: DrawingBackend>(region: CellRegion, failed: bool, p: (i32, i32), scale: f64) -> DynElement<'static, DB, (i32, i32)> {
@@ -278,4 +279,19 @@ where
     }
     root.present().map_err(e)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::agreement_scale;
+
+    #[test]
+    fn a_marker_shrinks_with_its_cells_agreement() {
+        assert_eq!(agreement_scale(1.0), 1.0);
+        assert!((agreement_scale(0.5) - 0.4).abs() < 1e-12 && agreement_scale(0.2) == agreement_scale(0.5));
+        let (a60, a80) = (agreement_scale(0.6), agreement_scale(0.8));
+        assert!(0.4 < a60 && a60 < a80 && a80 < 1.0);
+        // A 60 % circle (9 px at full size) stays larger than an undetermined cell's 4 px dot.
+        assert!(9.0 * a60 > 4.0);
+    }
 }
