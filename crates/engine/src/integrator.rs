@@ -25,13 +25,10 @@ pub struct Engine {
     pub step: u64,
     /// Extra viscous damping on mobile disks (g/s); only the preparation uses it.
     pub viscous: f64,
-    /// Extra viscous damping on the cover's vertical motion (g/s); only the preparation uses it.
-    pub viscous_cover: f64,
-    /// Preparation with blades only (cm/s; 0 = off, as in every shear run): the cover never
-    /// descends faster than the mean velocity of the grains at the height of its blades, or than
-    /// this creep speed when they are slower, so it settles with the bed instead of landing on it
+    /// Preparation with blades only (cm/s; 0 = off, as in every shear run): the cover descends
+    /// at exactly this speed, whatever the forces on it, so its blades are pushed into the bed
     /// (see [`crate::packing`]).
-    pub cover_lowering_cm_s: f64,
+    pub cover_descent_cm_s: f64,
     /// Overlap guard, as a fraction of the pair's mean diameter (paper: d/4).
     pub overlap_limit: f64,
     /// Largest overlap seen since the last reset (fraction of the pair's mean diameter).
@@ -54,8 +51,7 @@ impl Engine {
             dt,
             step: 0,
             viscous: 0.0,
-            viscous_cover: 0.0,
-            cover_lowering_cm_s: 0.0,
+            cover_descent_cm_s: 0.0,
             overlap_limit: 0.25,
             max_overlap: 0.0,
             forces_current: false,
@@ -290,20 +286,8 @@ impl Engine {
             if D::SPRING {
                 c.vx += (c.fx_grains + c.f_drive) / c.mass * h;
             }
-            if self.cover_lowering_cm_s > 0.0 {
-                // A one-sided brake (a hand lowering the cover with the bed): the cover may slow
-                // down or rise on its own, but not descend faster than the grains among its
-                // blades (from the lowest blade disk's centre minus d upwards), nor than the
-                // creep speed once they are slower (or absent), so it is never held in the air.
-                let lowest = c.offsets.iter().map(|o| o.1).fold(f64::INFINITY, f64::min);
-                let floor = c.y + lowest - 2.0 * w.radius[n];
-                let (sum, count) = w.y[..n]
-                    .iter()
-                    .zip(&w.vy[..n])
-                    .filter(|(y, _)| **y > floor)
-                    .fold((0.0, 0u32), |(s, k), (_, vy)| (s + vy, k + 1));
-                let v_grains = if count > 0 { sum / count as f64 } else { 0.0 };
-                c.vy = c.vy.max(v_grains.min(-self.cover_lowering_cm_s));
+            if self.cover_descent_cm_s > 0.0 {
+                c.vy = -self.cover_descent_cm_s;
             }
         }
     }
@@ -372,9 +356,6 @@ impl Engine {
             let (fx, fy) = range.fold((0.0, 0.0), |(a, b), i| (a + w.fx[i], b + w.fy[i]));
             c.fx_grains = fx;
             c.fy_grains = fy;
-            if self.viscous_cover > 0.0 {
-                c.fy_grains -= self.viscous_cover * c.vy;
-            }
             c.f_drive = if D::SPRING {
                 // PHYSICS.md §2.7: M_c ẍ = F_x + K_c (x₀ + X(t) − x).
                 let (dx, _) = m.drive.profile().at(t);

@@ -74,7 +74,7 @@ use serde::{Deserialize, Serialize};
 
 /// Engine version: part of every packing key and cell hash, so a new engine never reuses old results.
 /// The `+nN` suffix is bumped whenever a change alters the numbers a run produces.
-pub const ENGINE_VERSION: &str = concat!("slipmap-engine ", env!("CARGO_PKG_VERSION"), "+n4");
+pub const ENGINE_VERSION: &str = concat!("slipmap-engine ", env!("CARGO_PKG_VERSION"), "+n5");
 
 /// What a shear run did.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -3,15 +3,19 @@
 //!
 //! 1. A frozen bottom row of touching disks at y = 0; grains on a loose staggered lattice (two per
 //!    2d in x, rows 1.1 d apart, from y = 2.2 d), jittered ±jitter·d, Gaussian velocities with zero
-//!    total momentum. With blades, no site lies within (1 + 2·jitter) d of a cover or blade disk.
+//!    total momentum. With blades, frozen pillars stand where the blades will hang, from the
+//!    blade tips' final height (a hexagonal packing's lower bound) up past the lattice, and no
+//!    site lies within (1 + 2·jitter) d of a pillar disk.
 //! 2. Settle `settle_s` under gravity with extra viscous damping, then `relax_s` without.
 //!    `dense`: frictionless so far; `loose`: with the scene's μ.
-//! 3. Switch the scene's μ on (history starts from zero) and relax `relax_s`.
-//! 4. Without blades: place the cover row 1 d above the highest grain centre. With blades the cover
-//!    and its blades were there from step 1 (the lattice leaves room for the blades) and were
-//!    lowered with the grains through the whole preparation: never faster than the grains among
-//!    the blades, nor than 1 d/s (so the cover does not land on the bed but comes to rest with it).
-//!    The cover settles `cover_settle_s`, held in x.
+//! 3. Without blades: switch the scene's μ on (history starts from zero), relax `relax_s`, and
+//!    place the cover row 1 d above the highest grain centre. With blades: the cover placed with
+//!    its blade tips 1 d above the highest grain centre, inside the pillars (cover and frozen
+//!    disks do not interact), and lowered at [`LOWERING_D_S`] until the grains carry its weight
+//!    on its row; the pillars removed, the cover free, relax `relax_s` with the settling model,
+//!    then μ on and relax `relax_s`. The cover then rests on the bed, its blades buried
+//!    h = 5 d among the grains (PHYSICS.md §1, §6).
+//! 4. The cover settles `cover_settle_s`, held in x.
 //!
 //! A packing depends only on the scene without its drive and run length: [`packing_key`] is that
 //! content hash, so runs that differ only in K_c or V reuse one packing.
@@ -92,6 +96,118 @@ fn stage(engine: &mut Engine, spec: &ModelSpec, seconds: f64) -> Result<(), RunE
     Ok(())
 }
 
+/// The engine's disks rebuilt into a new engine: a cover row (with its blades) added at height
+/// `y` (cm) if given; unless `keep_pillars`, the bottom disks past the bottom row (the pillars)
+/// removed with their pairs' history; every other disk and pair's history kept.
+fn rebuilt(engine: Engine, scene: &Scene, cover_at: Option<f64>, keep_pillars: bool) -> Engine {
+    let w = &engine.world;
+    let bottom_kept = if keep_pillars { w.len() } else { w.n_mobile + w.n_cover + scene.cell.disks_per_row };
+    let old: Vec<(Option<usize>, Disk)> = (0..bottom_kept)
+        .map(|i| {
+            let d = Disk {
+                kind: w.kind(i),
+                x: w.x[i],
+                y: w.y[i],
+                vx: w.vx[i],
+                vy: w.vy[i],
+                omega: w.omega[i],
+                radius: w.radius[i],
+                mass: w.mass[i],
+            };
+            (Some(i), d)
+        })
+        .chain(cover_at.into_iter().flat_map(|y| cover_row(scene, y)).map(|d| (None, d)))
+        .collect();
+    // World::new orders the disks by kind, stable within a kind: the same order here gives each
+    // kept disk its new index.
+    let mut new_index = vec![u32::MAX; bottom_kept];
+    let mut next = 0u32;
+    for kind in [DiskKind::Mobile, DiskKind::Cover, DiskKind::Bottom] {
+        for (o, d) in &old {
+            if d.kind == kind {
+                if let Some(i) = o {
+                    new_index[*i] = next;
+                }
+                next += 1;
+            }
+        }
+    }
+    let history: Vec<_> = snapshot_history(&engine)
+        .into_iter()
+        .filter(|&(_, j, ..)| (j as usize) < bottom_kept)
+        .map(|(i, j, sx, sy, b)| (new_index[i as usize], new_index[j as usize], sx, sy, b))
+        .collect();
+    let disks: Vec<Disk> = old.into_iter().map(|(_, d)| d).collect();
+    let mut world = World::new(w.length, &disks, scene.cover.mass_g);
+    world.fx.iter_mut().for_each(|f| *f = 0.0);
+    let mut e = Engine::new(world, engine.dt, engine.neighbors.skin, engine.neighbors.extra);
+    e.max_overlap = engine.max_overlap;
+    restore_history(&mut e, &history);
+    e
+}
+
+/// Speed at which the bladed cover is lowered into the settled bed (d/s).
+pub const LOWERING_D_S: f64 = 2.0;
+
+/// Lower the cover at [`LOWERING_D_S`] until the grains under its row carry its weight, then let
+/// it go (at rest, free in y). The blades are pushed into the bed on the way, the grains they
+/// displace rising between them; the row, not the blade tips, ends on the bed. Refused if the
+/// row has not met the grains after (blade_disks + 4) d of descent.
+fn lower_cover(engine: &mut Engine, spec: &ModelSpec, scene: &Scene) -> Result<(), RunError> {
+    let d = scene.cell.diameter_cm;
+    let speed = LOWERING_D_S * d;
+    let depth = (scene.cover.blade_disks as f64 + 4.0) * d;
+    let max_steps = (depth / speed / engine.dt).ceil() as u64;
+    let weight = scene.cover.mass_g * scene.cell.gravity_cm_s2;
+    engine.cover_descent_cm_s = speed;
+    let steps = dispatch(spec, Lowering { engine: &mut *engine, row: scene.cell.disks_per_row, weight, max_steps })?;
+    engine.cover_descent_cm_s = 0.0;
+    let c = engine.world.cover.as_mut().expect("a bladed cell has a cover");
+    c.vy = 0.0;
+    engine.world.place_cover_disks();
+    engine.invalidate();
+    if steps >= max_steps {
+        return Err(RunError::Packing {
+            reason: format!(
+                "the cover's row did not meet the grains after lowering the blades {:.1} d into the bed",
+                depth / d
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// Steps the engine in short runs until the grains' upward force on the cover row's disks (the
+/// first `row` cover disks) reaches `weight` (dyn), or `max_steps`; returns the steps taken.
+struct Lowering<'a> {
+    engine: &'a mut Engine,
+    row: usize,
+    weight: f64,
+    max_steps: u64,
+}
+
+impl ModelVisitor for Lowering<'_> {
+    type Out = Result<u64, RunError>;
+    fn visit<L: ContactLaw, F: Friction, C: Cohesion, R: Rotation, G: Gravity, D: Drive>(
+        self,
+        m: Model<L, F, C, R, G, D>,
+    ) -> Self::Out {
+        const CHUNK: u64 = 10;
+        self.engine.invalidate();
+        let first = self.engine.world.n_mobile;
+        let mut steps = 0;
+        while steps < self.max_steps {
+            steps += self.engine.run(&m, CHUNK, u64::MAX, &mut NullSink)?;
+            let w = &self.engine.world;
+            let carried = w.fy[first..first + self.row].iter().sum::<f64>();
+            if carried > 0.0 && carried >= self.weight {
+                break;
+            }
+        }
+        Ok(steps)
+    }
+}
+
 /// Prepare the packing of `plan` (deterministic from `packing.seed`).
 pub fn prepare(plan: &Plan) -> Result<Packing, RunError> {
     let scene = &plan.scene;
@@ -106,32 +222,45 @@ pub fn prepare(plan: &Plan) -> Result<Packing, RunError> {
         .map(|i| disk(DiskKind::Bottom, (i as f64 + 0.5) * d, 0.0, r, m))
         .collect();
 
-    // Blades: the cover starts above the lattice, blades reaching into it.
+    // With blades, the grains settle around pillars: frozen columns of disks where the blades
+    // will hang, from the blade tips' final height up past the lattice, so the bed forms around
+    // them instead of the blades being pushed into a settled, crystallised bed (a periodic row of
+    // touching disks has no room to open). The tips' height is the lower bound of a perfect
+    // hexagonal packing of the grains plus the blade disks; vacancies only raise the bed, so
+    // the blades, lowered later into the slots the pillars leave, end at or above it.
     let per_row = (n_row / 2).max(1);
     let pitch_x = len / per_row as f64;
     let pitch_y = 1.1 * d;
     let y0 = 2.2 * d;
-    let rows_needed = |skip: usize| (scene.cell.mobile_disks + skip).div_ceil(per_row);
-    // Lattice sites, bottom up; with blades, a site closer than (1 + 2·jitter) d to any cover or
-    // blade disk is left out (so no grain starts overlapping one, whatever its jitter), and the
-    // lattice grows until it holds every grain.
+    let blade_total = if scene.cover.blades { scene.cover.blade_count * scene.cover.blade_disks } else { 0 };
+    let hex_top = (scene.cell.mobile_disks + blade_total) as f64 / n_row as f64 * 0.75f64.sqrt() * d;
+    let pillar_bottom = hex_top - (scene.cover.blade_disks as f64 - 1.0) * d;
+    // Lattice sites, bottom up; a site closer than (1 + 2·jitter) d to a pillar disk is left out
+    // (so no grain starts overlapping one, whatever its jitter), and the lattice grows until it
+    // holds every grain. Without blades there are no pillars: the plain lattice.
     let clearance = (1.0 + 2.0 * scene.packing.jitter_d) * d;
     let mut sites = Vec::new();
-    let mut rows = rows_needed(0);
-    let mut cover_y;
+    let mut rows = scene.cell.mobile_disks.div_ceil(per_row);
+    let mut pillars;
     loop {
         sites.clear();
         let top = y0 + (rows as f64 - 1.0) * pitch_y;
-        cover_y = top + 1.5 * d;
-        let cover = if scene.cover.blades { cover_row(scene, cover_y) } else { Vec::new() };
+        pillars = Vec::new();
+        for bx in blade_columns(scene) {
+            let mut y = pillar_bottom;
+            while y < top + 2.0 * d {
+                pillars.push(disk(DiskKind::Bottom, bx, y, r, m));
+                y += d;
+            }
+        }
         for row in 0..rows {
             let y = y0 + row as f64 * pitch_y;
             let shift = if row % 2 == 0 { 0.25 } else { 0.75 };
             for c in 0..per_row {
                 let x = (c as f64 + shift) * pitch_x;
-                let clear = cover.iter().all(|c| {
-                    let dx = crate::world::wrap(x - c.x, len);
-                    let dy = y - c.y;
+                let clear = pillars.iter().all(|p: &Disk| {
+                    let dx = crate::world::wrap(x - p.x, len);
+                    let dy = y - p.y;
                     dx * dx + dy * dy >= clearance * clearance
                 });
                 if clear {
@@ -166,9 +295,8 @@ pub fn prepare(plan: &Plan) -> Result<Packing, RunError> {
         g.vy -= mvy / n;
     }
     disks.extend(grains);
-    if scene.cover.blades {
-        disks.extend(cover_row(scene, cover_y));
-    }
+    // After the bottom row and the grains: the pillars are the last bottom disks.
+    disks.extend(pillars);
 
     let dt = plan.preflight.dt_contact_s;
     let bond_range = if scene.cohesion.enabled { scene.cohesion.range_fraction * d } else { 0.0 };
@@ -179,54 +307,29 @@ pub fn prepare(plan: &Plan) -> Result<Packing, RunError> {
     let shear_mu = model_spec(scene, true, None);
 
     engine.viscous = p.viscous_g_s;
-    engine.viscous_cover = p.viscous_g_s * cover_disks(scene) as f64;
-    // With blades the cover falls with the grains. Left free, it is 200 grains' weight pressing
-    // on the settling column (its terminal speed under this damping is 3x the grains') and the
-    // column lands at ~0.65 cm/s, the blade tips digging 0.12 d into the grains below them.
-    // Instead it is lowered with the bed, as a hand would: it never descends faster than the
-    // grains among its blades, or than 1 d/s once they are still, so it comes to rest with them
-    // and meets the settled bed at a creep; its weight then presses quasi-statically (the
-    // paper law is overdamped: no overshoot). It stays so for the whole preparation (a short
-    // settling may end with the bed still falling); a cover at rest on the bed is not braked,
-    // so the grains carry its full weight at the end. The shear's engine has no brake.
-    engine.cover_lowering_cm_s = if scene.cover.blades { d } else { 0.0 };
     stage(&mut engine, &settle, p.settle_s)?;
     engine.viscous = 0.0;
-    engine.viscous_cover = 0.0;
     stage(&mut engine, &settle, p.relax_s)?;
-    stage(&mut engine, &shear_mu, p.relax_s)?;
-    if !scene.cover.blades {
+    let top_centre = |e: &Engine| (0..e.world.n_mobile).map(|i| e.world.y[i]).fold(f64::NEG_INFINITY, f64::max);
+    if scene.cover.blades {
+        // The blade tips 1 d above the highest grain centre, then the cover lowered into the
+        // bed (still the settling model: frictionless for `dense`) until its row rests on the
+        // grains, the blades buried among them (PHYSICS.md §1 and §6: n = 13 rows shear below
+        // the tips). Then μ on and relax, as without blades.
+        let tip = scene.cover.blade_disks as f64 * d;
+        let y = top_centre(&engine) + d + tip;
+        engine = rebuilt(engine, scene, Some(y), true);
+        lower_cover(&mut engine, &settle, scene)?;
+        engine = rebuilt(engine, scene, None, false);
+        // The cover free on the bed, the pillars gone: the grains between the blades and in
+        // the slots the pillars left below the tips compact under it, still frictionless.
+        stage(&mut engine, &settle, p.relax_s)?;
+        stage(&mut engine, &shear_mu, p.relax_s)?;
+    } else {
+        stage(&mut engine, &shear_mu, p.relax_s)?;
         // Cover centre 1 d above the highest grain centre (shearcell.in).
-        let w = &engine.world;
-        let top_centre = (0..w.n_mobile).map(|i| w.y[i]).fold(f64::NEG_INFINITY, f64::max);
-        let mut all: Vec<Disk> = (0..w.len())
-            .map(|i| Disk {
-                kind: w.kind(i),
-                x: w.x[i],
-                y: w.y[i],
-                vx: w.vx[i],
-                vy: w.vy[i],
-                omega: w.omega[i],
-                radius: w.radius[i],
-                mass: w.mass[i],
-            })
-            .collect();
-        all.extend(cover_row(scene, top_centre + d));
-        let history = snapshot_history(&engine);
-        let mut world = World::new(len, &all, scene.cover.mass_g);
-        // Mobile disks keep their indices (the cover goes between mobile and bottom), so the
-        // history of grain–grain pairs is kept; grain–bottom pairs shift by n_cover.
-        let shift = world.n_cover as u32;
-        let nm = world.n_mobile as u32;
-        let history = history
-            .into_iter()
-            .map(|(i, j, sx, sy, b)| (i, if j >= nm { j + shift } else { j }, sx, sy, b))
-            .collect::<Vec<_>>();
-        world.fx.iter_mut().for_each(|f| *f = 0.0);
-        let max_overlap = engine.max_overlap;
-        engine = Engine::new(world, dt, scene.numerics.skin_d * d, bond_range);
-        engine.max_overlap = max_overlap;
-        restore_history(&mut engine, &history);
+        let y = top_centre(&engine) + d;
+        engine = rebuilt(engine, scene, Some(y), false);
     }
     stage(&mut engine, &shear_mu, p.cover_settle_s)?;
     Ok(Packing {

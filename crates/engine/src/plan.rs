@@ -173,7 +173,10 @@ pub fn preflight(scene: &Scene, steps: Option<u64>) -> Preflight {
     let limit = 0.25;
 
     let p = &scene.packing;
-    let prepare_time = p.settle_s + 2.0 * p.relax_s + p.cover_settle_s;
+    // With blades, the lowering of the cover into the bed (about blade_disks + 1 d of descent)
+    // and one more relaxation.
+    let lowering_s = if scene.cover.blades { (scene.cover.blade_disks as f64 + 1.0) / crate::packing::LOWERING_D_S + p.relax_s } else { 0.0 };
+    let prepare_time = p.settle_s + 2.0 * p.relax_s + lowering_s + p.cover_settle_s;
     // Counted in f64 first: a tiny dt (K_c = 1e300 gives a spring period of 1e-150 s) must not
     // wrap or saturate the u64 counters into a plausible-looking cost.
     let prepare_steps_f = (prepare_time / dt_contact).round();

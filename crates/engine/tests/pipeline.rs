@@ -69,11 +69,13 @@ fn packings_settle_without_large_overlaps_for_every_protocol_and_cover() {
 
 #[test]
 fn blade_packing_starts_clear() {
-    // The `paper` cell with blades (`slipmap run --preset paper --blades --steps 0`): no lattice
-    // site within (1 + 2·jitter) d of a cover or blade disk, and the cover lowered with the
-    // settling bed instead of landing on it (packing.rs), so the largest overlap of the whole
-    // preparation (run.json's `max_overlap_prepare_d`) stays that of a settled bed. It was
-    // 0.179 d, then 0.115 d with the sites cleared (the cover's landing).
+    // The `paper` cell with blades (`slipmap run --preset paper --blades --steps 0`), prepared as
+    // packing.rs says: grains settled around pillars where the blades go, the cover lowered
+    // into the slots until its row rests on the bed. Before (n4), the cover stood on its blade
+    // tips ~1 d into the settled bed, its row ~4 d above the grains. The largest overlap of the whole
+    // preparation (run.json's `max_overlap_prepare_d`) stays that of a settled bed (it was
+    // 0.179 d with the cover falling with the grains, 0.087 d with the blades pushed into a
+    // settled bed without pillars).
     let scene = Scene::preset("paper").unwrap().with_overrides(&["cover.blades=true".into()]).unwrap();
     let plan = Plan::new(&scene, Some(0)).unwrap();
     let p = prepare(&plan).unwrap();
@@ -81,16 +83,50 @@ fn blade_packing_starts_clear() {
     assert!(p.max_overlap_d <= 0.05, "largest overlap in preparation {} d", p.max_overlap_d);
     let w = &p.world;
     assert_eq!(w.n_mobile, 720);
-    // Where figures 3 and 4 start: the cover rests on the grains (they carry its weight, not the
-    // lowering) and its blades reach into the bed, grains flanking them above their tips.
+    assert_eq!(w.n_bottom, scene.cell.disks_per_row, "the pillars are gone");
+    // Where figures 3 and 4 start (PHYSICS.md §1, §6): the cover rests on the grains (they
+    // carry its weight), its blades buried h = 5 d among them.
     let c = w.cover.as_ref().unwrap();
     let weight = scene.cover.mass_g * scene.cell.gravity_cm_s2;
     assert!((c.fy_grains / weight - 1.0).abs() < 0.05, "grains carry {} dyn of the cover's {weight} dyn", c.fy_grains);
+    let d = scene.cell.diameter_cm;
+    let row_dy = c.offsets.iter().map(|o| o.1).fold(f64::NEG_INFINITY, f64::max);
     let tip = c.y + c.offsets.iter().map(|o| o.1).fold(f64::INFINITY, f64::min);
-    let beside = (0..w.n_mobile).filter(|&i| w.y[i] > tip).count();
-    let blade_disks = scene.cover.blade_count * scene.cover.blade_disks;
-    assert!(beside >= 2 * blade_disks, "{beside} grains above the blade tips");
-    // The same cell without blades, for comparison (its preparation has no lowering).
+    // Grains fill the space between the blades up to the cover: as many grains above the tips'
+    // centres as the bed's own density below them gives for that space (between the tips and
+    // the row's bottom, the blades' strips taken out). Measured: 139 of 180 (77 %); it was 62
+    // of 180 (34 %) with the cover standing on its blade tips above the bed.
+    let row_bottom = c.y + row_dy - 0.5 * d;
+    let below = (0..w.n_mobile).filter(|&i| w.y[i] <= tip).count();
+    let beside = w.n_mobile - below;
+    let density = below as f64 / (w.length * tip);
+    let space = w.length * (row_bottom - tip) - scene.cover.blade_count as f64 * (row_bottom - tip) * d;
+    let expected = density * space;
+    eprintln!("{beside} grains above the blade tips, {expected:.0} at the bed's density");
+    assert!(beside as f64 >= 0.7 * expected, "{beside} grains above the blade tips, {expected:.0} at the bed's density");
+    // The row sits on the top grains: under the row disks away from the blades, the highest
+    // grain's top is typically within 1 d of the disk's bottom, and nowhere a row of grains
+    // missing (it was ~4 d everywhere). Measured: median 0.58 d, largest 1.39 d (a hole of
+    // one grain under two row disks).
+    let columns: Vec<f64> = c.offsets.iter().filter(|o| o.1 < row_dy - 0.5 * d).map(|o| o.0).collect();
+    let mut gaps = Vec::new();
+    for (k, o) in c.offsets.iter().enumerate().filter(|(_, o)| o.1 > row_dy - 0.5 * d) {
+        if columns.iter().any(|&bx| (bx - o.0).abs() < 1.5 * d) {
+            continue;
+        }
+        let (xc, bottom) = (w.x[w.n_mobile + k], c.y + o.1 - 0.5 * d);
+        let top = (0..w.n_mobile)
+            .filter(|&i| w.wrap_dx(w.x[i] - xc).abs() < d)
+            .map(|i| w.y[i] + w.radius[i])
+            .fold(f64::NEG_INFINITY, f64::max);
+        gaps.push((bottom - top) / d);
+    }
+    gaps.sort_by(f64::total_cmp);
+    eprintln!("gap under the cover row (d): median {:.3}, largest {:.3}, {} disks", gaps[gaps.len() / 2], gaps[gaps.len() - 1], gaps.len());
+    assert!(gaps.len() >= 20);
+    assert!(gaps[gaps.len() / 2] <= 1.0, "gaps under the cover row {gaps:?} d");
+    assert!(gaps[gaps.len() - 1] <= 1.5, "gaps under the cover row {gaps:?} d");
+    // The same cell without blades, for comparison.
     let bare = prepare(&Plan::new(&Scene::preset("paper").unwrap(), Some(0)).unwrap()).unwrap();
     eprintln!("no blades: largest overlap in preparation {} d", bare.max_overlap_d);
     assert!(bare.max_overlap_d <= 0.05, "without blades {} d", bare.max_overlap_d);
