@@ -152,11 +152,14 @@ pub const LOWERING_D_S: f64 = 2.0;
 /// Lower the cover at [`LOWERING_D_S`] until the grains under its row carry its weight, then let
 /// it go (at rest, free in y). The blades are pushed into the bed on the way, the grains they
 /// displace rising between them; the row, not the blade tips, ends on the bed. Refused if the
-/// row has not met the grains after (blade_disks + 4) d of descent.
+/// row has not met the grains when the blade tips reach the bottom row.
 fn lower_cover(engine: &mut Engine, spec: &ModelSpec, scene: &Scene) -> Result<(), RunError> {
     let d = scene.cell.diameter_cm;
     let speed = LOWERING_D_S * d;
-    let depth = (scene.cover.blade_disks as f64 + 4.0) * d;
+    // At most until the blade tips reach the bottom row (a short settling may leave the bed
+    // still falling: the cover follows it).
+    let c = engine.world.cover.as_ref().expect("a bladed cell has a cover");
+    let depth = c.y - scene.cover.blade_disks as f64 * d;
     let max_steps = (depth / speed / engine.dt).ceil() as u64;
     let weight = scene.cover.mass_g * scene.cell.gravity_cm_s2;
     engine.cover_descent_cm_s = speed;
@@ -169,7 +172,7 @@ fn lower_cover(engine: &mut Engine, spec: &ModelSpec, scene: &Scene) -> Result<(
     if steps >= max_steps {
         return Err(RunError::Packing {
             reason: format!(
-                "the cover's row did not meet the grains after lowering the blades {:.1} d into the bed",
+                "the cover's row did not meet the grains after lowering it {:.1} d, its blade tips down to the bottom row",
                 depth / d
             ),
         });
