@@ -53,7 +53,9 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// [`Thresholds::digest`] it identifies a label, so a sweep relabels its stored signals when either
 /// changes (and simulates nothing). 2.1: the stationarity check (ringdowns, start transients).
 /// 2.2: the slips' direction (rising slips analysed negated) and the loading-trend test.
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.2";
+/// 2.3: start transients searched in records of fewer than 16 cycles when their last half is
+/// periodic (windows one period long), when at least `min_periods` periods follow the transient.
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.3";
 
 /// The paper's regions, steady sliding (no stick-slip), and the honest answer when the signal is
 /// too short or too coarsely sampled.

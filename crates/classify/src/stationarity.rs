@@ -6,7 +6,10 @@
 //! The record (3-sample running median, linear trend of its last half removed) is cut into
 //! windows a tenth of it long or two cycles if longer (the period, or the median interval between
 //! main slips), each starting half a window after the one before; with fewer than 16 cycles (the
-//! last half then holds too few windows to show its own stationarity) no transient is searched. Each window has an envelope (p5–p95) and a level
+//! last half then holds too few such windows to show its own stationarity) the windows are one
+//! period of the last half long (a whole period has the same envelope and level wherever it
+//! starts), a transient is dropped only when at least `min_periods` periods follow it, and when
+//! the last half has no period no transient is searched. Each window has an envelope (p5–p95) and a level
 //! (median); for a record whose last half is periodic, also the correlation of the window with
 //! itself one period later (a window with no full period after it has none, and is judged on
 //! envelope and level only).
@@ -64,27 +67,37 @@ pub fn assess(raw: &[f64], th: &Thresholds) -> Stationarity {
             if iv.is_empty() { 0.0 } else { features::quantile(&iv, 0.5) }
         }
     };
-    let w = ((n as f64 * WINDOW_FRACTION).max(2.0 * cycle)) as usize;
-    let step = (w / 2).max(1);
+    let mut w = ((n as f64 * WINDOW_FRACTION).max(2.0 * cycle)) as usize;
     let none = |reason: &str| Stationarity { envelope_ratio: None, ringdown: false, dropped_samples: 0, reason: reason.into() };
     if n < 8 * MIN_WINDOW {
         return none("too short to cut into windows");
     }
     let x = detrended_by_last_half(&x1);
-    let starts: Vec<usize> = (0..).map(|k| k * step).take_while(|&s| s + w <= n).collect();
-    let env: Vec<f64> = starts.iter().map(|&s| features::spread_5_95(&x[s..s + w])).collect();
-    let level: Vec<f64> = starts.iter().map(|&s| features::quantile(&x[s..s + w], 0.5)).collect();
-    let first_half = starts.iter().take_while(|&&s| s < n / 2).count();
     let q: Vec<f64> = (0..4).map(|k| features::spread_5_95(&x[k * n / 4..(k + 1) * n / 4])).collect();
     let ratio = if q[0] > 0.0 { q[3] / q[0] } else { 1.0 };
     let keep = |reason: String| Stationarity { envelope_ratio: Some(ratio), ringdown: false, dropped_samples: 0, reason };
     if is_ringdown(&q, raw, th) {
         return Stationarity { ringdown: true, ..keep(format!("ringdown: the envelope of the last quarter is {ratio:.2} of the first's, decaying quarter by quarter")) };
     }
-    // The last half must hold enough windows (at least 7) for its own stationarity to be judged.
-    if w > n / 8 {
-        return keep(format!("fewer than 16 cycles of {cycle:.0} samples: no start transient searched"));
+    // The period of the last half (fitting min_periods / 2 times in it, min_periods in the record).
+    let period = features::periodicity(&x[n / 2..], th.min_periods / 2.0).filter(|p| p.at_period > th.autocorrelation).map(|p| p.period.round() as usize);
+    // With fewer than 16 cycles, two-cycle windows are too few in the last half (at least 7 are
+    // needed) for its own stationarity to be judged. A periodic last half still can be (classifier
+    // 2.3): a window exactly one period long has the same envelope and level wherever it starts,
+    // so windows of one period, every half period, number at least 7 in a last half of 4 periods
+    // or more. An aperiodic short record stays whole.
+    let short = w > n / 8;
+    if short {
+        match period {
+            Some(p) if p > 0 => w = p,
+            _ => return keep(format!("fewer than 16 cycles of {cycle:.0} samples and no period in the last half: no start transient searched")),
+        }
     }
+    let step = (w / 2).max(1);
+    let starts: Vec<usize> = (0..).map(|k| k * step).take_while(|&s| s + w <= n).collect();
+    let env: Vec<f64> = starts.iter().map(|&s| features::spread_5_95(&x[s..s + w])).collect();
+    let level: Vec<f64> = starts.iter().map(|&s| features::quantile(&x[s..s + w], 0.5)).collect();
+    let first_half = starts.iter().take_while(|&&s| s < n / 2).count();
     // Reference: the last half's windows.
     let reference = first_half..starts.len();
     let med = |v: &[f64]| features::quantile(v, 0.5);
@@ -92,8 +105,6 @@ pub fn assess(raw: &[f64], th: &Thresholds) -> Stationarity {
     if env_ref <= 0.0 {
         return keep("stationary (no fluctuation in the last half)".into());
     }
-    // The period of the last half (fitting min_periods / 2 times in it, min_periods in the record).
-    let period = features::periodicity(&x[n / 2..], th.min_periods / 2.0).filter(|p| p.at_period > th.autocorrelation).map(|p| p.period.round() as usize);
     let corr: Vec<f64> = match period {
         Some(p) if p > 0 => starts.iter().map(|&s| lag_correlation(&x, s, w, p)).collect(),
         _ => vec![f64::NAN; starts.len()],
@@ -113,6 +124,16 @@ pub fn assess(raw: &[f64], th: &Thresholds) -> Stationarity {
     match (0..first_half).rev().find(|&k| off(k)) {
         Some(k) => {
             let dropped = starts[k] + w;
+            // A short record keeps its start when what would follow holds fewer than
+            // `min_periods` periods: the time judgement could not be made on it, and the windows
+            // (one period each) are too few to tell a transient from a slow drift of the level.
+            if short && ((n - dropped) as f64) < th.min_periods * w as f64 {
+                return keep(format!(
+                    "fewer than 16 cycles: a start transient ends at {:.0} %, but fewer than {} periods would follow: nothing dropped",
+                    100.0 * dropped as f64 / n as f64,
+                    th.min_periods
+                ));
+            }
             let why = if corr[k] < th.stationary_correlation * corr_ref {
                 format!("its correlation at the last half's period is {:.2} against {:.2}", corr[k], corr_ref)
             } else if (level[k] - level_ref).abs() > th.stationary_level * env_ref {

@@ -116,6 +116,29 @@ fn spike_train_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> (f64, f
     (got.iter().filter(|&&r| r != Region::III).count() as f64 / n, got.iter().filter(|&&r| r == Region::II).count() as f64 / n)
 }
 
+/// Share of the short-record family of `truth` labelled `truth`, and the labels given.
+fn short_record_accuracy(truth: Region, stationary: bool, seeds: std::ops::Range<u64>, th: &Thresholds) -> (f64, Vec<(Region, usize)>) {
+    let n = (seeds.end - seeds.start) as f64;
+    let got: Vec<Region> = seeds.map(|seed| classify(&families::short_record(truth, seed, stationary).signal, th).region).collect();
+    let mut counts: Vec<(Region, usize)> = Vec::new();
+    for r in Region::OUTCOMES.into_iter().chain([Region::Undetermined]) {
+        let c = got.iter().filter(|&&g| g == r).count();
+        if c > 0 {
+            counts.push((r, c));
+        }
+    }
+    (got.iter().filter(|&&r| r == truth).count() as f64 / n, counts)
+}
+
+/// Print the short-record families' accuracy on `seeds`.
+fn print_short_records(seeds: std::ops::Range<u64>, th: &Thresholds) {
+    for (truth, stationary) in [(Region::V, false), (Region::V, true), (Region::III, false)] {
+        let (share, counts) = short_record_accuracy(truth, stationary, seeds.clone(), th);
+        let what = families::short_record(truth, 0, stationary).family;
+        println!("{what}: {:.1} % right; labels {:?}", 100.0 * share, counts);
+    }
+}
+
 /// Median samples from a main slip's peak to its trough.
 fn median_slip_samples(r: &slipmap_classify::Report) -> f64 {
     let d: Vec<f64> = r.detail.events.iter().map(|e| e.trough.abs_diff(e.peak) as f64).collect();
@@ -412,6 +435,7 @@ fn calibration_set_under_the_defaults() {
     let mut spike_slips: Vec<f64> = CALIBRATION.map(|seed| median_slip_samples(&classify(&families::spike_train(seed).signal, &Thresholds::default()))).collect();
     spike_slips.sort_by(f64::total_cmp);
     println!("spike trains: median slip samples {:?}", spike_slips);
+    print_short_records(CALIBRATION, &Thresholds::default());
     // How far the six outcomes' trends stay below the loading-stage threshold.
     for truth in TRUTHS {
         let most = CALIBRATION.map(|seed| classify(&generate(truth, seed).signal, &Thresholds::default()).loading_trend.value.unwrap_or(0.0)).fold(0.0, f64::max);
@@ -449,4 +473,12 @@ fn cycle_distances_of_one_signal() {
     for (w, d) in ev.windows(2).zip(&dist) {
         println!("stick {:5} slip {:4} rise {:.4} dist {:.3} rel-noise {:.3}", w[1].peak - w[0].trough, w[1].trough - w[1].peak, x[w[1].peak] - x[w[0].trough], d, r.noise_floor / (x[w[1].peak] - x[w[0].trough]));
     }
+}
+
+/// The short-record families (V after an irregular start, III) on the evaluation seeds (a
+/// diagnostic: the README's numbers).
+#[test]
+#[ignore = "diagnostic: --ignored --nocapture"]
+fn short_records_on_the_evaluation_seeds() {
+    print_short_records(EVALUATION, &Thresholds::default());
 }

@@ -25,6 +25,9 @@
 //!   slip, shorter than a cycle (its own test, not in the confusion table).
 //! - **spike trains** ([`spike_train`], truth II: not smooth, so not region III): a diagnostic
 //!   family, printed, not in the confusion table (classifier 2.2 calls most of them III).
+//! - **short records** ([`short_record`]): V after an irregular start with 8–14 regular cycles,
+//!   V with 8–12 cycles and no start, and III with 8–15 cycles; diagnostic families, printed,
+//!   not in the confusion table.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -142,6 +145,34 @@ fn random_cycle(rng: &mut ChaCha8Rng, v: &mut Vec<f64>, amp: f64, per: f64, leve
 
 /// Generate one labelled signal.
 pub fn generate(truth: Region, seed: u64) -> Labelled {
+    generate_with(truth, seed, None)
+}
+
+/// A short record (diagnostic families, not in the confusion table, so the six outcomes' seeds
+/// are unchanged): for V, 8–14 regular cycles after an irregular start of 10–40 % of the record
+/// (fewer than 16 cycles in all for most: the start transient of a short simulation) or, with
+/// `stationary`, 8–12 regular cycles and no start (a short record must not lose a false
+/// transient); for III, 8–15 saturating cycles (an aperiodic short record must stay whole). Every
+/// other draw as in [`generate`].
+pub fn short_record(truth: Region, seed: u64, stationary: bool) -> Labelled {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5407_7ec0_4d5u64 ^ u64::from(stationary));
+    let cycles = match (truth, stationary) {
+        (Region::V, false) => rng.gen_range(8..15),
+        (Region::V, true) => rng.gen_range(8..13),
+        _ => rng.gen_range(8..16),
+    };
+    let mut l = generate_with(truth, seed.wrapping_add(0x1_0000), Some((cycles, !stationary)));
+    l.family = match (truth, stationary) {
+        (Region::V, false) => "V short, after an irregular start",
+        (Region::V, true) => "V short, stationary",
+        _ => "III short",
+    };
+    l
+}
+
+/// [`generate`], with the number of cycles forced, and for V the irregular start forced on or
+/// off, when `short` = (cycles, irregular start) is given.
+fn generate_with(truth: Region, seed: u64, short: Option<(usize, bool)>) -> Labelled {
     let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (truth as u64 + 1).wrapping_mul(0xD1B5_4A32_D192_ED03));
     let amp = 10f64.powf(rng.gen_range(-3.0..3.0));
     let time_unit = 10f64.powf(rng.gen_range(-3.0..2.0));
@@ -160,6 +191,7 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
             let kind = rng.gen_range(0..6);
             let coarse = matches!(kind, 0 | 2 | 4) && rng.gen_bool(0.3);
             let (cycles, p) = cycles_and_spc(&mut rng, coarse);
+            let cycles = short.map_or(cycles, |s| s.0);
             per = p;
             let len = |rng: &mut ChaCha8Rng| (per * (1.0 + 0.005 * gauss(rng))).round().max(10.0) as usize;
             match kind {
@@ -222,7 +254,7 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
                     }
                 }
             }
-            if rng.gen_bool(0.25) {
+            if short.map_or(rng.gen_bool(0.25), |s| s.1) {
                 // An irregular start of 10–40 % of the record (random waits and forms at 0.4–0.8 of
                 // the amplitude, so its envelope is comparable with the regular part's: a start
                 // several times larger that dies away is a ringdown), labelled by the stationary
@@ -316,6 +348,7 @@ pub fn generate(truth: Region, seed: u64) -> Labelled {
             let coarse = rng.gen_bool(0.3);
             family = if coarse { "III saturating stages, coarse" } else { "III saturating stages" };
             let cycles = rng.gen_range(20..60);
+            let cycles = short.map_or(cycles, |s| s.0);
             per = if coarse { rng.gen_range(25.0..60.0) } else { rng.gen_range(60.0..300.0) };
             let spread = rng.gen_range(0.45..0.8);
             for _ in 0..cycles {
