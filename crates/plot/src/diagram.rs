@@ -175,7 +175,7 @@ where
     }
     let y = 60 + 28 * rows.len() as i32;
     right.draw(&undecided_dot::<DB>((9, y + 11))).map_err(e)?;
-    right.draw(&Text::new(format!("undecided at the cap ({} seeds)", d.ensemble.cap), (40, y - 8), ("sans-serif", 14))).map_err(e)?;
+    right.draw(&Text::new(format!("undecided at the cap ({} seed{})", d.ensemble.cap, if d.ensemble.cap == 1 { "" } else { "s" }), (40, y - 8), ("sans-serif", 14))).map_err(e)?;
     rows.push((reg(Region::Undetermined), false, 1.0, String::new()));
     if overlay.is_some() {
         // The overlay's two lines have legend rows too.
