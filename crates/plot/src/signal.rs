@@ -26,8 +26,12 @@ pub fn plot_classified(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, 
     let t = |k: usize| sig.t0 + k as f64 * sig.dt;
     let (lo, hi) = sig.values.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
     let pad = 0.05 * (hi - lo).max(1e-300);
+    // A long reason (a dropped start transient, say) would run past the panel at 18 px: the
+    // caption shrinks to fit (sans-serif glyphs average about half their size in width).
+    let caption = format!("region {} (confidence {:.2}): {}", r.region, r.confidence, r.reason);
+    let caption_px = 18f64.min(2.0 * 1140.0 / caption.chars().count().max(1) as f64);
     let mut c = ChartBuilder::on(&top)
-        .caption(format!("region {} (confidence {:.2}): {}", r.region, r.confidence, r.reason), ("sans-serif", 18))
+        .caption(caption, ("sans-serif", caption_px))
         .margin(10)
         .x_label_area_size(40)
         .y_label_area_size(80)
