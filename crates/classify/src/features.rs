@@ -171,6 +171,20 @@ pub fn events(x: &[f64], h: f64) -> Vec<Event> {
     out
 }
 
+/// How many samples a slip takes to fall from 90 % to 10 % of its drop (from the peak's level
+/// less a tenth of the drop to the trough's plus a tenth, each crossing interpolated between
+/// samples; None when the drop is not positive). The paper's region III is smooth, its slip stages
+/// curved: a slip over one or two samples is a jump — a spike train's edge (issue 11, defect e) —
+/// whose shape, and the curvature of the stages around it, the sampling does not resolve.
+pub fn slip_samples(x: &[f64], e: &Event) -> Option<f64> {
+    let drop = drop_of(x, e);
+    if drop <= 0.0 || e.trough <= e.peak {
+        return None;
+    }
+    let cross = |level: f64| (e.peak..e.trough).find(|&k| x[k + 1] < level).map(|k| k as f64 + (x[k] - level).max(0.0) / (x[k] - x[k + 1]));
+    Some(cross(x[e.trough] + 0.1 * drop)? - cross(x[e.peak] - 0.1 * drop)?)
+}
+
 /// Coefficient of variation of the intervals between successive event peaks.
 pub fn interval_cv(ev: &[Event]) -> f64 {
     let iv: Vec<f64> = ev.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
@@ -505,6 +519,20 @@ const ACF_MIN_LAGS: f64 = 24.0;
 /// at least 0.85 of the highest (so the fundamental wins over its multiples). None when the
 /// autocorrelation never crosses zero in that range or has no maximum there.
 pub fn periodicity(x: &[f64], min_periods: f64) -> Option<Periodicity> {
+    periodicity_explained(x, min_periods).ok()
+}
+
+/// Why [`periodicity`] found no period, and the autocorrelation it looked at (empty when it was
+/// not computed; lags `lag_step` samples apart), for the plot.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NoPeriod {
+    pub why: String,
+    pub lag_step: f64,
+    pub acf: Vec<f64>,
+}
+
+/// [`periodicity`], saying why when there is no period.
+pub fn periodicity_explained(x: &[f64], min_periods: f64) -> Result<Periodicity, NoPeriod> {
     let n = x.len();
     let q0 = n.div_ceil(ACF_COARSE).max(1);
     let first = periodicity_at(x, q0, min_periods)?;
@@ -514,14 +542,15 @@ pub fn periodicity(x: &[f64], min_periods: f64) -> Option<Periodicity> {
             return periodicity_at(x, q1, min_periods);
         }
     }
-    Some(first)
+    Ok(first)
 }
 
-fn periodicity_at(x: &[f64], q: usize, min_periods: f64) -> Option<Periodicity> {
+fn periodicity_at(x: &[f64], q: usize, min_periods: f64) -> Result<Periodicity, NoPeriod> {
     let y: Vec<f64> = x.chunks_exact(q).map(|c| c.iter().sum::<f64>() / q as f64).collect();
     let m = y.len();
+    let not_computed = |why: String| NoPeriod { why, lag_step: q as f64, acf: Vec::new() };
     if m < 16 {
-        return None;
+        return Err(not_computed(format!("{m} points after block-averaging, needs 16")));
     }
     // Remove the linear trend (a drift would correlate at every lag).
     let tm = (m - 1) as f64 / 2.0;
@@ -544,20 +573,25 @@ fn periodicity_at(x: &[f64], q: usize, min_periods: f64) -> Option<Periodicity> 
     planner.plan_fft_inverse(len).process(&mut buf);
     let c0 = buf[0].re / m as f64;
     if c0 <= 0.0 {
-        return None;
+        return Err(not_computed("the signal less its linear trend is constant".into()));
     }
     let kmax = ((m as f64 / min_periods).floor() as usize).min(m - 2);
     let acf: Vec<f64> = (0..=kmax + 1).map(|k| buf[k].re / (m - k) as f64 / c0).collect();
-    let zero = (1..=kmax).find(|&k| acf[k] <= 0.0)?;
+    let no_period = |why: String, acf: Vec<f64>| NoPeriod { why, lag_step: q as f64, acf };
+    let Some(zero) = (1..=kmax).find(|&k| acf[k] <= 0.0) else {
+        return Err(no_period(format!("it does not cross zero at lags that fit {min_periods} times in the record (fewer cycles, or a slow wander)"), acf));
+    };
     let peaks: Vec<usize> = (zero + 1..=kmax).filter(|&k| acf[k] > 0.0 && acf[k] >= acf[k - 1] && acf[k] > acf[k + 1]).collect();
     let best = peaks.iter().map(|&k| acf[k]).fold(f64::NEG_INFINITY, f64::max);
-    let k = *peaks.iter().find(|&&k| acf[k] >= 0.85 * best)?;
+    let Some(&k) = peaks.iter().find(|&&k| acf[k] >= 0.85 * best) else {
+        return Err(no_period(format!("no positive maximum after its first zero crossing at lags that fit {min_periods} times in the record"), acf));
+    };
     // Parabolic interpolation of the peak.
     let (a, b, c) = (acf[k - 1], acf[k], acf[k + 1]);
     let den = a - 2.0 * b + c;
     let delta = if den < 0.0 { (0.5 * (a - c) / den).clamp(-0.5, 0.5) } else { 0.0 };
     let at_period = (b - 0.25 * (a - c) * delta).min(1.0);
-    Some(Periodicity { period: (k as f64 + delta) * q as f64, at_period, lag_step: q as f64, acf })
+    Ok(Periodicity { period: (k as f64 + delta) * q as f64, at_period, lag_step: q as f64, acf })
 }
 
 /// Points per folded period.

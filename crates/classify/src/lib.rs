@@ -55,7 +55,9 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// 2.2: the slips' direction (rising slips analysed negated) and the loading-trend test.
 /// 2.3: start transients searched in records of fewer than 16 cycles when their last half is
 /// periodic (windows one period long), when at least `min_periods` periods follow the transient.
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.3";
+/// 2.4: curvature judged only when the slips are resolved (`min_slip_samples`: a spike train's
+/// jumps are not region III's smooth stages).
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.4";
 
 /// The paper's regions, steady sliding (no stick-slip), and the honest answer when the signal is
 /// too short or too coarsely sampled.
@@ -136,6 +138,11 @@ pub struct Thresholds {
     /// … and bend the same way: |mean bend sign| over the curved stick stages above this (random
     /// bends are irregular shape, not region III's curved stages).
     pub bend_consistency: f64,
+    /// Curvature is judged only when the median main slip falls from 90 % to 10 % of its drop
+    /// over at least this many samples ([`features::slip_samples`]): region III is smooth, and a
+    /// slip over fewer samples is a jump (a spike train's edge) around which no stage's curvature
+    /// is resolved (issue 11, defect e).
+    pub min_slip_samples: f64,
     /// Steady sliding when (p95 − p5 of the detrended, denoised force) / |median force| is below
     /// this …
     pub steady_fluctuation: f64,
@@ -201,6 +208,7 @@ impl Default for Thresholds {
             curvature_effect: 0.08,
             curved_fraction: 0.5,
             bend_consistency: 0.6,
+            min_slip_samples: 2.0,
             steady_fluctuation: 0.02,
             steady_slip_to_noise: 6.0,
             loading_trend: 5.0,
@@ -299,6 +307,9 @@ pub struct Report {
     pub shape_method: Option<&'static str>,
     pub curved_fraction: Compared,
     pub bend_consistency: Compared,
+    /// Median samples of a main slip's fall from 90 % to 10 % of its drop: curvature is judged
+    /// only above the threshold (slips resolved, not jumps).
+    pub slip_samples: Compared,
     /// Steady-sliding tests: relative fluctuation, and median main slip over the raw noise floor.
     pub fluctuation: Compared,
     pub slip_to_noise: Compared,
@@ -330,6 +341,8 @@ pub struct Detail {
     pub secondary: Vec<Event>,
     pub stages: Vec<StageFit>,
     pub periodicity: Option<Periodicity>,
+    /// When there is no period: why, and the autocorrelation looked at (for the plot).
+    pub no_period: Option<features::NoPeriod>,
 }
 
 /// The measurements of one analysis (the base one, or a perturbed one for the confidence).
@@ -353,6 +366,8 @@ struct Measures {
     /// The linear trend's change over the p5–p95 spread of what it leaves.
     trend: f64,
     drops: Vec<f64>,
+    /// Median samples of a main slip's fall from 90 % to 10 % of its drop.
+    slip_samples: f64,
 }
 
 /// What a perturbed analysis changes (README, "Confidence").
@@ -460,7 +475,9 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
     let drops: Vec<f64> = main.iter().map(|e| x[e.peak] - x[e.trough]).collect();
     let (fluctuation, trend) = known.map_or_else(|| fluctuation_and_trend(&x, level, sigma), |k| (k.1, k.3));
     let slip_to_noise = features::quantile(&drops, 0.5) / sigma_raw;
-    Measures { x, half, sigma, spread, main, secondary, periodicity, intervals, events_per_cycle, dists, folded, stages, fluctuation, slip_to_noise, trend, drops }
+    let slips: Vec<f64> = main.iter().filter_map(|e| features::slip_samples(&x, e)).collect();
+    let slip_samples = features::quantile(&slips, 0.5);
+    Measures { x, half, sigma, spread, main, secondary, periodicity, intervals, events_per_cycle, dists, folded, stages, fluctuation, slip_to_noise, trend, drops, slip_samples }
 }
 
 /// Classify a uniformly sampled signal: the slips' direction first
@@ -639,13 +656,21 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
             th.curved_fraction,
         ),
         bend_consistency: Compared::above(bend_consistency(&stages).unwrap_or(f64::NAN), th.bend_consistency),
+        slip_samples: Compared { passes: base.slip_samples >= th.min_slip_samples, ..Compared::above(base.slip_samples, th.min_slip_samples) },
         fluctuation: Compared::below(base.fluctuation, th.steady_fluctuation),
         slip_to_noise: Compared::below(base.slip_to_noise, th.steady_slip_to_noise),
         loading_trend: Compared::above(base.trend, th.loading_trend),
         slip_direction: "falling",
         drop_cv: Compared::finite(features::cv(&base.drops)),
         stationarity: stationarity::Stationarity { envelope_ratio: None, ringdown: false, dropped_samples: 0, reason: String::new() },
-        detail: Detail { denoised: base.x, events: base.main, secondary: base.secondary, stages, periodicity: base.periodicity },
+        detail: Detail {
+            no_period: if base.periodicity.is_none() { features::periodicity_explained(&base.x, th.min_periods).err() } else { None },
+            denoised: base.x,
+            events: base.main,
+            secondary: base.secondary,
+            stages,
+            periodicity: base.periodicity,
+        },
     }
 }
 
@@ -755,7 +780,10 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[f64], stages: &[StageFit], t
         .collect();
     let frac = curved.iter().filter(|s| s.curved).count() as f64 / curved.len().max(1) as f64;
     let bend = bend_consistency(&curved).unwrap_or(0.0);
-    let curvature = if curved.len() < th.min_cycles {
+    // A slip over fewer than `min_slip_samples` is a jump: not region III's smooth stages, and no
+    // curvature to judge around it (a spike train analysed negated has its decays for stick stages).
+    let jumps = !(m.slip_samples >= th.min_slip_samples);
+    let curvature = if curved.len() < th.min_cycles || jumps {
         Judgement::Undetermined
     } else if frac > th.curved_fraction && bend > th.bend_consistency {
         Judgement::Curved
@@ -789,12 +817,20 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[f64], stages: &[StageFit], t
         (_, Judgement::Regular) => Region::IV,
         _ => Region::II,
     };
-    let reason = format!(
+    let mut reason = format!(
         "{} in time ({time_why}), {} in shape (spread {spread:.3}, {})",
         if time == Judgement::Regular { "regular" } else { "irregular" },
         if shape == Judgement::Regular { "regular" } else { "irregular" },
         if periodic { "folded at the period" } else { "cut at main slips" },
     );
+    if jumps && time == Judgement::Irregular && curved.len() >= th.min_cycles && frac > th.curved_fraction && bend > th.bend_consistency {
+        reason += &format!(
+            "; not III: the stages between slips fit curved ({:.0} %), but the slips are jumps ({:.1} samples from 90 % to 10 % of the drop, under {}), no smooth stage",
+            100.0 * frac,
+            m.slip_samples,
+            th.min_slip_samples
+        );
+    }
     out(region, time, shape, curvature, reason)
 }
 

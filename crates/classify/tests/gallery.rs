@@ -53,10 +53,10 @@ fn labels() -> Vec<(String, Region, String)> {
         .collect()
 }
 
-/// The issue's target. It FAILS today (34 of 53, 64.2 %, classifier 2.3; README, "Gallery"), so it is not run by
+/// The issue's target. It FAILS today (35 of 53, 66.0 %, classifier 2.4; README, "Gallery"), so it is not run by
 /// default: `cargo test -p slipmap-classify --test gallery -- --ignored --nocapture`.
 #[test]
-#[ignore = "fails: 34 of 53 (64.2 %) agree; the target is 90 % (issue 11 item 8, README 'Gallery')"]
+#[ignore = "fails: 35 of 53 (66.0 %) agree; the target is 90 % (issue 11 item 8, README 'Gallery')"]
 fn the_classifier_agrees_with_the_labels_by_eye_on_at_least_90_percent_of_the_gallery() {
     let th = Thresholds::default();
     let labels = labels();

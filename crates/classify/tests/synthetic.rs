@@ -177,6 +177,15 @@ fn one_loading_stage_is_undetermined_on_95_percent_of_the_evaluation_family() {
     assert!(share >= 0.95, "{share:.3}");
 }
 
+/// A spike train is not region III (issue 11, defect e): its slips are jumps, so curvature is not
+/// judged on it.
+#[test]
+fn spike_trains_are_not_iii_on_95_percent_of_the_evaluation_family() {
+    let (not_iii, ii) = spike_train_accuracy(EVALUATION, &Thresholds::default());
+    println!("spike trains (evaluation seeds): {:.1} % not III, {:.1} % II", 100.0 * not_iii, 100.0 * ii);
+    assert!(not_iii >= 0.95, "{not_iii:.3}");
+}
+
 #[test]
 fn labels_given_with_confidence_at_least_0_9_are_right_95_percent_of_the_time() {
     let o = outcomes(EVALUATION, &Thresholds::default());
@@ -203,7 +212,8 @@ fn calibrate_thresholds() {
     let mut th = Thresholds::default();
     let score = |th: &Thresholds| {
         let o = outcomes(CALIBRATION, th);
-        let worst = TRUTHS.iter().map(|&t| region_accuracy(&o, t)).fold(loading_stage_accuracy(CALIBRATION, th), f64::min);
+        // The one-loading-stage and spike-train families count as regions of their own.
+        let worst = TRUTHS.iter().map(|&t| region_accuracy(&o, t)).fold(loading_stage_accuracy(CALIBRATION, th).min(spike_train_accuracy(CALIBRATION, th).1), f64::min);
         // Lexicographic: the worst region first, the overall accuracy breaks ties.
         worst + 1e-3 * accuracy(&o)
     };
@@ -219,6 +229,7 @@ fn calibrate_thresholds() {
         ("main_size_fraction", |t, v| t.main_size_fraction = v, vec![0.05, 0.1, 0.15, 0.2, 0.3]),
         ("main_spread_fraction", |t, v| t.main_spread_fraction = v, vec![0.0, 0.03, 0.05, 0.08, 0.12]),
         ("bend_consistency", |t, v| t.bend_consistency = v, vec![0.4, 0.6, 0.8]),
+        ("min_slip_samples", |t, v| t.min_slip_samples = v, vec![0.0, 1.5, 2.0, 2.5, 3.0, 4.0]),
         ("steady_slip_to_noise", |t, v| t.steady_slip_to_noise = v, vec![3.0, 4.5, 6.0, 9.0]),
         ("loading_trend", |t, v| t.loading_trend = v, vec![2.0, 3.0, 5.0, 10.0, 20.0]),
     ];
@@ -481,4 +492,44 @@ fn cycle_distances_of_one_signal() {
 #[ignore = "diagnostic: --ignored --nocapture"]
 fn short_records_on_the_evaluation_seeds() {
     print_short_records(EVALUATION, &Thresholds::default());
+}
+
+/// Slip sharpness of the III, III short, IV and spike-train families on the calibration seeds (a
+/// diagnostic for defect e).
+#[test]
+#[ignore = "diagnostic: --ignored --nocapture"]
+fn slip_durations_by_family() {
+    let th = Thresholds::default();
+    let stats = |l: families::Labelled| -> (f64, f64, &'static str, Region) {
+        let r = classify(&l.signal, &th);
+        let sign = if r.slip_direction == "rising" { -1.0 } else { 1.0 };
+        let x: Vec<f64> = r.detail.denoised.iter().map(|v| sign * v).collect();
+        let mut d: Vec<f64> = r.detail.events.iter().filter_map(|e| {
+            let drop = x[e.peak] - x[e.trough];
+            if drop <= 0.0 { return None; }
+            let cross = |level: f64| -> Option<f64> {
+                (e.peak..e.trough).find(|&k| x[k] >= level && x[k + 1] < level).map(|k| k as f64 + (x[k] - level) / (x[k] - x[k + 1]))
+            };
+            Some(cross(x[e.trough] + 0.1 * drop)? - cross(x[e.peak] - 0.1 * drop)?)
+        }).collect();
+        d.sort_by(f64::total_cmp);
+        let st: Vec<f64> = r.detail.stages.iter().map(|s| (s.end - s.start) as f64).collect();
+        let med = slipmap_classify::features::quantile(&d, 0.5);
+        (med, med / slipmap_classify::features::quantile(&st, 0.5), l.family, r.region)
+    };
+    let mut rows: Vec<(f64, f64, &str, Region)> = Vec::new();
+    for seed in CALIBRATION {
+        rows.push(stats(generate(Region::III, seed)));
+        rows.push(stats(families::short_record(Region::III, seed, false)));
+        rows.push(stats(families::spike_train(seed)));
+        rows.push(stats(generate(Region::IV, seed)));
+    }
+    let mut fams: Vec<&str> = rows.iter().map(|r| r.2).collect();
+    fams.sort();
+    fams.dedup();
+    for f in fams {
+        let mut a: Vec<(f64, f64, Region)> = rows.iter().filter(|r| r.2 == f).map(|r| (r.0, r.1, r.3)).collect();
+        a.sort_by(|p, q| p.0.total_cmp(&q.0));
+        println!("{f}: slip 10-90 % {:?}", a.iter().map(|v| format!("{:.1}/{:.2}/{}", v.0, v.1, v.2)).collect::<Vec<_>>());
+    }
 }

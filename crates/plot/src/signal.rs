@@ -9,7 +9,9 @@ use crate::{font, PlotError};
 
 /// Signal (raw grey, denoised black) with main-slip peaks (red) and troughs (blue), secondary drops
 /// (small grey rings: shoulders, ringing) and the stick-stage fits (curved: orange, straight: green)
-/// above; the autocorrelation with the period found below. Axes are named from the columns read
+/// above; the autocorrelation with the period found below (without a period, the autocorrelation
+/// and why no period came of it; when it was not computed, why). A record whose slips rise names
+/// its slips' ends bottom and top. Axes are named from the columns read
 /// (`axes`: time, force), with units for slipmap's own. Legends sit beside the charts; on long
 /// records every k-th event marker is drawn (the legend says k).
 pub fn plot_classified(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, &str)) -> Result<(), PlotError> {
@@ -66,39 +68,58 @@ pub fn plot_classified(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, 
         c.draw_series(LineSeries::new(pts, colour.stroke_width(2)))?;
     }
     let thinned = if every > 1 { format!(" (1 in {every} shown)") } else { String::new() };
+    // A record whose slips rise was analysed negated: its slips start at a bottom (red) and end at
+    // a top (blue) of the plotted record; name them by what they are here.
+    let (start, end) = if r.slip_direction == "rising" { ("bottom (start)", "top (end)") } else { ("peak (start)", "trough (end)") };
     let thinned2 = if every2 > 1 { format!(" (1 in {every2} shown)") } else { String::new() };
     draw_legend(
         &top_key,
         &[
             ("signal as read".into(), Mark::Line(grey, 1)),
             ("denoised (running median)".into(), Mark::Line(BLACK, 1)),
-            (format!("main slip: peak{thinned}"), Mark::Dot(RED)),
-            (format!("main slip: trough{thinned}"), Mark::Dot(BLUE)),
+            (format!("main slip: {start}{thinned}"), Mark::Dot(RED)),
+            (format!("main slip: {end}{thinned}"), Mark::Dot(BLUE)),
             (format!("secondary drop{thinned2}"), Mark::Dot(ring)),
             ("curved stick fit".into(), Mark::Line(orange, 2)),
             ("straight stick fit".into(), Mark::Line(green, 2)),
         ],
         60,
     )?;
-    if let Some(p) = &r.detail.periodicity {
-        let lag = |k: usize| k as f64 * p.lag_step * sig.dt;
-        let pts: Vec<(f64, f64)> = p.acf.iter().enumerate().map(|(k, &a)| (lag(k), a)).collect();
-        let lmax = pts.last().map_or(1.0, |q| q.0).max(1e-300);
-        let mut s = ChartBuilder::on(&bottom)
-            .caption(
-                format!("autocorrelation: {:.2} at the period {:.4} ({}), above {} is regular", p.at_period, p.period * sig.dt, time_axis, r.autocorrelation.threshold),
-                ("sans-serif", 18),
-            )
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(0.0..lmax, -1.0..1.05)?;
-        s.configure_mesh().x_desc(format!("lag: {time_axis}")).y_desc("autocorrelation").label_style(("sans-serif", 14)).draw()?;
-        s.draw_series(LineSeries::new(pts, BLACK))?;
-        let at = p.period * sig.dt;
+    // The autocorrelation with the period found; without a period, the autocorrelation looked at
+    // and why no period came of it; when it was not computed at all, why.
+    let (acf, lag_step, caption, period) = match (&r.detail.periodicity, &r.detail.no_period) {
+        (Some(p), _) => (
+            &p.acf,
+            p.lag_step,
+            format!("autocorrelation: {:.2} at the period {:.4} ({}), above {} is regular", p.at_period, p.period * sig.dt, time_axis, r.autocorrelation.threshold),
+            Some(p.period * sig.dt),
+        ),
+        (None, Some(np)) if !np.acf.is_empty() => (&np.acf, np.lag_step, format!("autocorrelation: no period, {}", np.why), None),
+        (None, np) => {
+            let why = np.as_ref().map_or("no reason recorded", |np| np.why.as_str());
+            bottom.draw(&Text::new(format!("autocorrelation not computed: {why}"), (20, 150), ("sans-serif", 18)))?;
+            root.present()?;
+            return Ok(());
+        }
+    };
+    let lag = |k: usize| k as f64 * lag_step * sig.dt;
+    let pts: Vec<(f64, f64)> = acf.iter().enumerate().map(|(k, &a)| (lag(k), a)).collect();
+    let lmax = pts.last().map_or(1.0, |q| q.0).max(1e-300);
+    let caption_px = 18f64.min(2.0 * 1140.0 / caption.chars().count().max(1) as f64);
+    let mut s = ChartBuilder::on(&bottom)
+        .caption(caption, ("sans-serif", caption_px))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(0.0..lmax, -1.0..1.05)?;
+    s.configure_mesh().x_desc(format!("lag: {time_axis}")).y_desc("autocorrelation").label_style(("sans-serif", 14)).draw()?;
+    s.draw_series(LineSeries::new(pts, BLACK))?;
+    let mut key = vec![("autocorrelation".into(), Mark::Line(BLACK, 1))];
+    if let Some(at) = period {
         s.draw_series(LineSeries::new(vec![(at, -1.0), (at, 1.05)], RED))?;
-        draw_legend(&bottom_key, &[("autocorrelation".into(), Mark::Line(BLACK, 1)), ("period found".into(), Mark::Line(RED, 1))], 60)?;
+        key.push(("period found".into(), Mark::Line(RED, 1)));
     }
+    draw_legend(&bottom_key, &key, 60)?;
     root.present()?;
     Ok(())
 }
