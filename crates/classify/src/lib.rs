@@ -57,7 +57,9 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// periodic (windows one period long), when at least `min_periods` periods follow the transient.
 /// 2.4: curvature judged only when the slips are resolved (`min_slip_samples`: a spike train's
 /// jumps are not region III's smooth stages).
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.4";
+/// 2.5: one cycle (a stage before the first main slip or after the last longer than `lone_stage`
+/// times every interval) is undetermined; the confidence also asks each half of the record.
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.5";
 
 /// The paper's regions, steady sliding (no stick-slip), and the honest answer when the signal is
 /// too short or too coarsely sampled.
@@ -169,6 +171,11 @@ pub struct Thresholds {
     pub min_events: usize,
     pub min_cycles: usize,
     pub min_periods: f64,
+    /// One cycle (undetermined): the stage before the first main slip, or after the last, is
+    /// longer than this many times the longest interval between main slips — the record's
+    /// stick-slip cycle is at least that long, and what the main slips cut is something smaller
+    /// inside it (the ringing after the one slip, say).
+    pub lone_stage: f64,
 }
 
 impl Thresholds {
@@ -220,6 +227,7 @@ impl Default for Thresholds {
             min_events: 8,
             min_cycles: 6,
             min_periods: 8.0,
+            lone_stage: 3.0,
         }
     }
 }
@@ -383,8 +391,10 @@ struct Perturbation {
 const BASE: Perturbation = Perturbation { event_scale: 1.0, half_delta: 0, trim_start: 0.0, trim_end: 0.0, curvature_scale: 1.0 };
 
 /// The perturbations the confidence is measured over: the event thresholds, the filter width,
-/// dropping a tenth of either end, and the stage-fit thresholds.
-const PERTURBATIONS: [Perturbation; 8] = [
+/// dropping a tenth of either end, the stage-fit thresholds, and each half of the record alone (a
+/// label that holds on barely enough cycles does not hold on half of them: issue 11, a confidence
+/// that means something).
+const PERTURBATIONS: [Perturbation; 10] = [
     Perturbation { event_scale: 0.6, ..BASE },
     Perturbation { event_scale: 1.6, ..BASE },
     Perturbation { half_delta: -1, ..BASE },
@@ -393,6 +403,8 @@ const PERTURBATIONS: [Perturbation; 8] = [
     Perturbation { trim_end: 0.1, ..BASE },
     Perturbation { curvature_scale: 0.7, ..BASE },
     Perturbation { curvature_scale: 1.4, ..BASE },
+    Perturbation { trim_start: 0.5, ..BASE },
+    Perturbation { trim_end: 0.5, ..BASE },
 ];
 
 /// Bootstrap resamplings of the cycles (intervals, shape distances, stage fits) in the confidence.
@@ -756,6 +768,31 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[f64], stages: &[StageFit], t
             return d;
         }
     }
+    // One cycle: a stage before the first main slip (or after the last) longer than every interval
+    // between them by `lone_stage` is a cycle the record holds once; the slips inside are smaller
+    // than the stick-slip (a ringdown after the one slip) and judge nothing.
+    if n_events >= 2 {
+        let longest = m.main.windows(2).map(|w| w[1].peak - w[0].peak).max().unwrap_or(0) as f64;
+        let (lead, tail) = (m.main[0].peak as f64, (m.x.len() - 1 - m.main[n_events - 1].trough) as f64);
+        let stage = lead.max(tail);
+        if stage > th.lone_stage * longest {
+            let mut d = out(
+                Region::Undetermined,
+                u,
+                u,
+                u,
+                format!(
+                    "one cycle: a stage of {:.0} % of the record {} the main slips, {:.1}× the longest interval between them (at most {})",
+                    100.0 * stage / m.x.len() as f64,
+                    if lead >= tail { "before" } else { "after" },
+                    stage / longest,
+                    th.lone_stage
+                ),
+            );
+            d.more = Some((th.min_events as f64 * stage / m.x.len() as f64).max(1.0));
+            return d;
+        }
+    }
     let cv = features::cv(intervals);
     let enough_events = n_events >= th.min_events;
     let time = if periodic || enough_events && cv < th.interval_cv {
@@ -825,7 +862,7 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[f64], stages: &[StageFit], t
     );
     if jumps && time == Judgement::Irregular && curved.len() >= th.min_cycles && frac > th.curved_fraction && bend > th.bend_consistency {
         reason += &format!(
-            "; not III: the stages between slips fit curved ({:.0} %), but the slips are jumps ({:.1} samples from 90 % to 10 % of the drop, under {}), no smooth stage",
+            "; not III: stages fit curved ({:.0} %), but the slips are jumps ({:.1} samples from 90 to 10 %, under {})",
             100.0 * frac,
             m.slip_samples,
             th.min_slip_samples

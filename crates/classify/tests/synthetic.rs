@@ -108,6 +108,12 @@ fn loading_stage_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> f64 {
     right as f64 / n as f64
 }
 
+/// Share of the one-cycle family (one slip and its ringdown) labelled undetermined.
+fn one_cycle_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> f64 {
+    let n = (seeds.end - seeds.start) as f64;
+    seeds.filter(|&seed| classify(&families::one_cycle(seed).signal, th).region == Region::Undetermined).count() as f64 / n
+}
+
 /// Share of the spike-train family (II by the definitions: not smooth) not labelled III, and the
 /// share labelled II.
 fn spike_train_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> (f64, f64) {
@@ -186,6 +192,18 @@ fn spike_trains_are_not_iii_on_95_percent_of_the_evaluation_family() {
     assert!(not_iii >= 0.95, "{not_iii:.3}");
 }
 
+/// One slip and its ringdown is one cycle (undetermined), and no label given to it is sure.
+#[test]
+fn one_cycle_and_its_ringdown_is_undetermined_and_never_labelled_sure() {
+    let th = Thresholds::default();
+    let got: Vec<(Region, f64)> = EVALUATION.map(|seed| classify(&families::one_cycle(seed).signal, &th)).map(|r| (r.region, r.confidence)).collect();
+    let undetermined = got.iter().filter(|g| g.0 == Region::Undetermined).count() as f64 / got.len() as f64;
+    let sure = got.iter().filter(|g| g.0 != Region::Undetermined && g.1 >= 0.9).count();
+    println!("one cycle (evaluation seeds): {:.1} % undetermined, {sure} labels at >= 0.9", 100.0 * undetermined);
+    assert!(undetermined >= 0.8, "{undetermined:.3}");
+    assert!(sure as f64 <= 0.05 * got.len() as f64, "{sure} sure labels");
+}
+
 #[test]
 fn labels_given_with_confidence_at_least_0_9_are_right_95_percent_of_the_time() {
     let o = outcomes(EVALUATION, &Thresholds::default());
@@ -213,7 +231,7 @@ fn calibrate_thresholds() {
     let score = |th: &Thresholds| {
         let o = outcomes(CALIBRATION, th);
         // The one-loading-stage and spike-train families count as regions of their own.
-        let worst = TRUTHS.iter().map(|&t| region_accuracy(&o, t)).fold(loading_stage_accuracy(CALIBRATION, th).min(spike_train_accuracy(CALIBRATION, th).1), f64::min);
+        let worst = TRUTHS.iter().map(|&t| region_accuracy(&o, t)).fold(loading_stage_accuracy(CALIBRATION, th).min(spike_train_accuracy(CALIBRATION, th).1).min(one_cycle_accuracy(CALIBRATION, th)), f64::min);
         // Lexicographic: the worst region first, the overall accuracy breaks ties.
         worst + 1e-3 * accuracy(&o)
     };
@@ -230,6 +248,7 @@ fn calibrate_thresholds() {
         ("main_spread_fraction", |t, v| t.main_spread_fraction = v, vec![0.0, 0.03, 0.05, 0.08, 0.12]),
         ("bend_consistency", |t, v| t.bend_consistency = v, vec![0.4, 0.6, 0.8]),
         ("min_slip_samples", |t, v| t.min_slip_samples = v, vec![0.0, 1.5, 2.0, 2.5, 3.0, 4.0]),
+        ("lone_stage", |t, v| t.lone_stage = v, vec![1.0, 1.5, 2.0, 3.0, 5.0, 1e9]),
         ("steady_slip_to_noise", |t, v| t.steady_slip_to_noise = v, vec![3.0, 4.5, 6.0, 9.0]),
         ("loading_trend", |t, v| t.loading_trend = v, vec![2.0, 3.0, 5.0, 10.0, 20.0]),
     ];
@@ -447,6 +466,8 @@ fn calibration_set_under_the_defaults() {
     spike_slips.sort_by(f64::total_cmp);
     println!("spike trains: median slip samples {:?}", spike_slips);
     print_short_records(CALIBRATION, &Thresholds::default());
+    println!("one cycle: {:.1} % undetermined", 100.0 * one_cycle_accuracy(CALIBRATION, &Thresholds::default()));
+    print_confidence_families(CALIBRATION, &Thresholds::default());
     // How far the six outcomes' trends stay below the loading-stage threshold.
     for truth in TRUTHS {
         let most = CALIBRATION.map(|seed| classify(&generate(truth, seed).signal, &Thresholds::default()).loading_trend.value.unwrap_or(0.0)).fold(0.0, f64::max);
@@ -532,4 +553,95 @@ fn slip_durations_by_family() {
         a.sort_by(|p, q| p.0.total_cmp(&q.0));
         println!("{f}: slip 10-90 % {:?}", a.iter().map(|v| format!("{:.1}/{:.2}/{}", v.0, v.1, v.2)).collect::<Vec<_>>());
     }
+}
+
+/// The one-cycle and modulated-oscillation families on `seeds`: labels, with how many at
+/// confidence ≥ 0.9, and for each label given the period estimates.
+fn print_confidence_families(seeds: std::ops::Range<u64>, th: &Thresholds) {
+    for (name, make) in [("one cycle", families::one_cycle as fn(u64) -> families::Labelled), ("modulated oscillation", families::modulated_oscillation)] {
+        let mut rows: Vec<(Region, f64, Option<f64>, Option<f64>, f64)> = Vec::new();
+        for seed in seeds.clone() {
+            let r = classify(&make(seed).signal, th);
+            let iv: Vec<f64> = r.detail.events.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
+            rows.push((r.region, r.confidence, r.detail.periodicity.as_ref().map(|p| p.period), r.detail.periodicity.as_ref().map(|p| p.at_period), slipmap_classify::features::quantile(&iv, 0.5)));
+        }
+        let mut counts: Vec<(Region, usize, usize)> = Vec::new();
+        for reg in Region::OUTCOMES.into_iter().chain([Region::Undetermined]) {
+            let of: Vec<_> = rows.iter().filter(|r| r.0 == reg).collect();
+            if !of.is_empty() {
+                counts.push((reg, of.len(), of.iter().filter(|r| r.1 >= 0.9).count()));
+            }
+        }
+        println!("{name}: (label, count, at >= 0.9) {counts:?}");
+        for r in rows.iter().filter(|r| r.0 != Region::Undetermined).take(12) {
+            println!("   {} {:.2} acf period {:?} at {:?} median interval {:.1}", r.0, r.1, r.2.map(|p| (p * 10.0).round() / 10.0), r.3.map(|a| (a * 100.0).round() / 100.0), r.4);
+        }
+    }
+}
+
+/// The confidence families (one cycle; a fast oscillation of slowly varying amplitude) on the
+/// calibration seeds (a diagnostic).
+#[test]
+#[ignore = "diagnostic: --ignored --nocapture"]
+fn confidence_families_on_the_calibration_seeds() {
+    print_confidence_families(CALIBRATION, &Thresholds::default());
+}
+
+/// The diagnostic families with their truths (short records, one cycle, spike trains, the
+/// modulated oscillation), for the reliability of the confidence beyond the six outcomes' families.
+fn diagnostic_outcomes(seeds: std::ops::Range<u64>, th: &Thresholds) -> Vec<Outcome> {
+    type Make = Box<dyn Fn(u64) -> families::Labelled + Send + Sync>;
+    let makers: Vec<(Region, Make)> = vec![
+        (Region::V, Box::new(|s| families::short_record(Region::V, s, false))),
+        (Region::V, Box::new(|s| families::short_record(Region::V, s, true))),
+        (Region::III, Box::new(|s| families::short_record(Region::III, s, false))),
+        (Region::Undetermined, Box::new(families::one_cycle)),
+        (Region::II, Box::new(families::spike_train)),
+        (Region::V, Box::new(families::modulated_oscillation)),
+    ];
+    std::thread::scope(|sc| {
+        let jobs: Vec<_> = makers
+            .iter()
+            .map(|(truth, make)| {
+                let seeds = seeds.clone();
+                sc.spawn(move || {
+                    seeds
+                        .map(|seed| {
+                            let l = make(seed);
+                            let r = classify(&l.signal, th);
+                            Outcome { truth: *truth, got: r.region, confidence: r.confidence, family: l.family, seed }
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        jobs.into_iter().flat_map(|j| j.join().unwrap()).collect()
+    })
+}
+
+/// Prints the reliability table of `o` and, per family, the labels at ≥ 0.9 and how many are right.
+fn print_reliability(o: &[Outcome], title: &str) {
+    println!("{title}\n| confidence | labels | right | observed accuracy |\n|---|---|---|---|");
+    for (lo, n, right) in reliability(o) {
+        if n > 0 {
+            println!("| {lo:.1}–{:.1} | {n} | {right} | {:.2} |", lo + 0.1, right as f64 / n as f64);
+        }
+    }
+    let mut fams: Vec<&str> = o.iter().map(|x| x.family).collect();
+    fams.sort();
+    fams.dedup();
+    for f in fams {
+        let sure: Vec<&Outcome> = o.iter().filter(|x| x.family == f && x.got != Region::Undetermined && x.confidence >= 0.9).collect();
+        let right = sure.iter().filter(|x| x.got == x.truth).count();
+        let of = o.iter().filter(|x| x.family == f).count();
+        println!("{f}: {of} signals, {} right, {} at >= 0.9 of which {right} right", o.iter().filter(|x| x.family == f && x.got == x.truth).count(), sure.len());
+    }
+}
+
+/// Reliability of the confidence on the diagnostic families, calibration seeds (a diagnostic).
+#[test]
+#[ignore = "diagnostic: --ignored --nocapture"]
+fn reliability_of_the_diagnostic_families() {
+    let seeds = if std::env::var("EVALUATION").is_ok() { EVALUATION } else { CALIBRATION };
+    print_reliability(&diagnostic_outcomes(seeds, &Thresholds::default()), "diagnostic families");
 }

@@ -70,7 +70,7 @@ pub fn plot_classified(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, 
     let thinned = if every > 1 { format!(" (1 in {every} shown)") } else { String::new() };
     // A record whose slips rise was analysed negated: its slips start at a bottom (red) and end at
     // a top (blue) of the plotted record; name them by what they are here.
-    let (start, end) = if r.slip_direction == "rising" { ("bottom (start)", "top (end)") } else { ("peak (start)", "trough (end)") };
+    let (start, end) = if r.slip_direction == "rising" { ("bottom", "top") } else { ("peak", "trough") };
     let thinned2 = if every2 > 1 { format!(" (1 in {every2} shown)") } else { String::new() };
     draw_legend(
         &top_key,

@@ -500,3 +500,96 @@ pub fn spike_train(seed: u64) -> Labelled {
     }
     Labelled { signal: ShearSignal { t0: 0.0, dt: time_unit / wait, values: v }, family: "II spike train" }
 }
+
+/// Noise, a mean force and, half of the time, the recording artefacts of [`generate`] (spikes,
+/// quantisation, a weak mains line; no drift) on a diagnostic family's clean signal `v` of
+/// amplitude `amp`, cycle `per` samples.
+fn finish(rng: &mut ChaCha8Rng, mut v: Vec<f64>, amp: f64, per: f64) -> Vec<f64> {
+    let noise = amp * rng.gen_range(0.003..0.02);
+    let offset = amp * rng.gen_range(1.0..5.0);
+    for y in &mut v {
+        *y += offset + noise * gauss(rng);
+    }
+    let n = v.len();
+    let mean = v.iter().sum::<f64>() / n as f64;
+    let sd = (v.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+    let artefacts = rng.gen_bool(0.5);
+    if artefacts && rng.gen_bool(0.5) {
+        for y in &mut v {
+            if rng.gen_bool(0.002) {
+                *y += amp * rng.gen_range(-0.5..0.5);
+            }
+        }
+    }
+    if artefacts && rng.gen_bool(0.5) {
+        let (a, f, ph) = (sd * rng.gen_range(0.14..0.2), rng.gen_range(2.5..4.5) / per.min(40.0), rng.gen_range(0.0..TAU));
+        for (k, y) in v.iter_mut().enumerate() {
+            *y += a * (TAU * f * k as f64 + ph).sin();
+        }
+    }
+    if artefacts && rng.gen_bool(0.5) {
+        let q = amp * rng.gen_range(0.025..0.1);
+        for y in &mut v {
+            *y = (*y / q).round() * q;
+        }
+    }
+    v
+}
+
+/// One stick-slip cycle and no more (truth `undetermined`: one cycle, the record must be
+/// longer): a spring loading over 40–75 % of the record, one slip, and the ringdown after it (a
+/// damped oscillation of 0.2–0.8 of the drop, period 10–60 samples, decaying over 2–8 of its
+/// periods) while the spring reloads at the same rate. What a short figure cell at a low rate
+/// holds (figure 2, K_c = 1, 1 d/s: IV at 0.85 with classifier 2.3). Diagnostic family.
+pub fn one_cycle(seed: u64) -> Labelled {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x7A3B_5C1D_9E2F_4061) ^ 0x0e_c7c1e);
+    let amp = 10f64.powf(rng.gen_range(-3.0..3.0));
+    let time_unit = 10f64.powf(rng.gen_range(-3.0..2.0));
+    let n = rng.gen_range(800..6000);
+    let ramp = (n as f64 * rng.gen_range(0.4..0.75)) as usize;
+    let slip = rng.gen_range(2..12usize);
+    let (ring, ring_per, decay) = (rng.gen_range(0.2..0.8), rng.gen_range(10.0..60.0), rng.gen_range(2.0..8.0));
+    let rate = amp / ramp as f64;
+    let mut v = Vec::with_capacity(n);
+    for k in 0..ramp {
+        v.push(rate * k as f64);
+    }
+    for k in 0..slip {
+        v.push(amp * (1.0 - (k + 1) as f64 / slip as f64));
+    }
+    for k in 0..n.saturating_sub(ramp + slip) {
+        let t = k as f64 / ring_per;
+        v.push(rate * k as f64 - ring * amp * (-t / decay).exp() * (TAU * t).cos());
+    }
+    let v = finish(&mut rng, v, amp, ramp as f64);
+    Labelled { signal: ShearSignal { t0: 0.0, dt: time_unit / n as f64, values: v }, family: "undetermined: one cycle and its ringdown" }
+}
+
+/// A fast oscillation whose amplitude varies slowly (truth V: a fixed period and a fixed form;
+/// the amplitude alone changes): a sine or a form of 2–3 harmonics at 10–40 samples per period,
+/// its envelope 1 + m·s(t) with depth m = 0.3–0.8 and s a smooth random wave of 4–12 periods, a
+/// phase that wanders by a few per cent of a period over the record. What the grains' force of a
+/// cover in inertial oscillation looks like (classifier 2.3 gave such a record IV at 1.00 while
+/// its autocorrelation period and its main-slip period disagreed). Diagnostic family.
+pub fn modulated_oscillation(seed: u64) -> Labelled {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x3C6E_F372_FE94_F82B) ^ 0x0a_3d_0a11);
+    let amp = 10f64.powf(rng.gen_range(-3.0..3.0));
+    let time_unit = 10f64.powf(rng.gen_range(-3.0..2.0));
+    let per = rng.gen_range(10.0..40.0);
+    let n = (per * rng.gen_range(20.0..80.0)) as usize;
+    let h = rng.gen_range(1..=3usize);
+    let a: Vec<(f64, f64)> = (1..=h).map(|k| (if k == 1 { 1.0 } else { rng.gen_range(0.1..0.5) / k as f64 }, rng.gen_range(0.0..TAU))).collect();
+    let depth = rng.gen_range(0.3..0.8);
+    // The envelope: a smooth random wave (three slow components, 4–12 periods long).
+    let env: Vec<(f64, f64)> = (0..3).map(|_| (rng.gen_range(4.0..12.0) * per, rng.gen_range(0.0..TAU))).collect();
+    let wander = rng.gen_range(0.0..0.05) * TAU / (n as f64).sqrt();
+    let (mut phase, mut v) = (0.0, Vec::with_capacity(n));
+    for k in 0..n {
+        phase += TAU / per + wander * gauss(&mut rng);
+        let s = env.iter().map(|(p, ph)| (TAU * k as f64 / p + ph).sin()).sum::<f64>() / 3f64.sqrt();
+        let e = (1.0 + depth * s.clamp(-1.0, 1.0)).max(0.05);
+        v.push(amp * e * a.iter().enumerate().map(|(j, (c, ph))| c * ((j + 1) as f64 * phase + ph).sin()).sum::<f64>());
+    }
+    let v = finish(&mut rng, v, amp, per);
+    Labelled { signal: ShearSignal { t0: 0.0, dt: time_unit / per, values: v }, family: "V fast oscillation, slowly varying amplitude" }
+}
