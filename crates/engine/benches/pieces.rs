@@ -4,39 +4,7 @@
 //! cargo bench -p slipmap-engine --bench pieces
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use slipmap_engine::law::{dispatch, Cohesion, ContactLaw, Drive, Friction, Gravity, Model, ModelVisitor, Rotation};
-use slipmap_engine::{engine_from_packing, prepare, Engine, Plan, Scene};
-
-enum Piece {
-    Kernel,
-    Step,
-}
-
-struct Bench<'a, 'c> {
-    engine: &'a mut Engine,
-    piece: Piece,
-    c: &'c mut Criterion,
-}
-
-impl ModelVisitor for Bench<'_, '_> {
-    type Out = ();
-    fn visit<L: ContactLaw, F: Friction, C: Cohesion, R: Rotation, G: Gravity, D: Drive>(self, m: Model<L, F, C, R, G, D>) {
-        let e = self.engine;
-        e.evaluate_forces(&m).unwrap();
-        match self.piece {
-            // Each iteration on a fresh copy of the same state (the copy is not timed): repeated
-            // calls on one state would keep stretching the tangential springs until all slide.
-            Piece::Kernel => {
-                self.c.bench_function("contact_kernel_800_disks", |b| {
-                    b.iter_batched_ref(|| e.clone(), |e| e.evaluate_forces(&m).unwrap(), BatchSize::SmallInput)
-                });
-            }
-            Piece::Step => {
-                self.c.bench_function("full_step_800_disks", |b| b.iter(|| e.step_once(&m).unwrap()));
-            }
-        }
-    }
-}
+use slipmap_engine::{engine_from_packing, prepare, NullSink, Plan, Run, Scene};
 
 fn pieces(c: &mut Criterion) {
     let scene = Scene::preset("anchor").unwrap();
@@ -44,10 +12,23 @@ fn pieces(c: &mut Criterion) {
     let packing = prepare(&plan).unwrap();
     let spec = plan.shear_model();
     let mut engine = engine_from_packing(&plan, &packing).unwrap();
-    dispatch(&spec, Bench { engine: &mut engine, piece: Piece::Kernel, c });
-    dispatch(&spec, Bench { engine: &mut engine, piece: Piece::Step, c });
-    let world = engine.world.clone();
-    let mut nl = engine.neighbors.clone();
+    engine.run_scene(&spec, Run::steps(0), &mut NullSink).unwrap();
+    // Each iteration on a fresh copy of the same state (the copy is not timed): repeated
+    // calls on one state would keep stretching the tangential springs until all slide.
+    c.bench_function("contact_kernel_800_disks", |b| {
+        b.iter_batched_ref(|| engine.clone(), |e| e.evaluate_forces_of(&spec).unwrap(), BatchSize::SmallInput)
+    });
+    // One run per sample of `iters` steps: its start (a rebuild and a force evaluation) is
+    // spread over all of them.
+    c.bench_function("full_step_800_disks", |b| {
+        b.iter_custom(|iters| {
+            let t = std::time::Instant::now();
+            engine.run_scene(&spec, Run::steps(iters), &mut NullSink).unwrap();
+            t.elapsed()
+        })
+    });
+    let world = engine.world().clone();
+    let mut nl = engine.neighbors().clone();
     c.bench_function("neighbor_rebuild_800_disks", |b| b.iter(|| nl.rebuild(&world).unwrap()));
 }
 

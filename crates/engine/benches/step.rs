@@ -4,19 +4,15 @@
 //! cargo bench -p slipmap-engine --bench step
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use slipmap_engine::law::{dispatch, Cohesion, ContactLaw, Drive, Friction, Gravity, Model, ModelVisitor, Rotation};
-use slipmap_engine::{engine_from_packing, prepare, Engine, NullSink, Plan, Scene};
+use slipmap_engine::{engine_from_packing, prepare, Engine, NullSink, Plan, Run, Scene};
 
-struct Steps<'a> {
-    engine: &'a mut Engine,
-    n: u64,
-}
-
-impl ModelVisitor for Steps<'_> {
-    type Out = ();
-    fn visit<L: ContactLaw, F: Friction, C: Cohesion, R: Rotation, G: Gravity, D: Drive>(self, m: Model<L, F, C, R, G, D>) {
-        self.engine.run(&m, self.n, 50, &mut NullSink).expect("bench run");
-    }
+/// `n` steps with a row every 50 (to a sink that drops it), timed. One run per criterion sample
+/// (`iters` × 100 steps): the run's start — a list rebuild and a force evaluation — is spread
+/// over all of them.
+fn steps(engine: &mut Engine, spec: &slipmap_engine::law::ModelSpec, n: u64) -> std::time::Duration {
+    let t = std::time::Instant::now();
+    engine.run_scene(spec, Run { sample_every: 50, ..Run::steps(n) }, &mut NullSink).expect("bench run");
+    t.elapsed()
 }
 
 fn scene(sets: &[&str]) -> Scene {
@@ -52,10 +48,8 @@ fn bench_effects(c: &mut Criterion) {
         let mut p = if s.cover.blades { packing_bladed.clone() } else { packing.clone() };
         p.key = slipmap_engine::packing_key(&s);
         let mut engine = engine_from_packing(&plan, &p).unwrap();
-        dispatch(&spec, Steps { engine: &mut engine, n: 500 }); // warm start
-        g.bench_function(BenchmarkId::new("100_steps", name), |b| {
-            b.iter(|| dispatch(&spec, Steps { engine: &mut engine, n: 100 }))
-        });
+        steps(&mut engine, &spec, 500); // warm start
+        g.bench_function(BenchmarkId::new("100_steps", name), |b| b.iter_custom(|iters| steps(&mut engine, &spec, 100 * iters)));
     }
     g.finish();
 }

@@ -77,9 +77,8 @@ impl Block {
     }
 }
 
-/// All contact forces at the current positions into `w.fx`, `w.fy`, `w.torque` (zeroed first).
-/// Updates the springs and bonds in `nl`. Returns the largest overlap / d̄ of a touching pair.
-/// Inlined into the step, so it is compiled for the vector width the step was ([`crate::Isa`]).
+/// All contact forces at the current positions into `w.fx`, `w.fy`, `w.torque` (zeroed first):
+/// [`clear_forces`] then [`pair_contacts`], the two stages of the step.
 #[inline(always)]
 pub fn contacts<L, F, C, R, G, D>(
     w: &mut World,
@@ -94,13 +93,42 @@ where
     C: Cohesion,
     R: Rotation,
 {
+    clear_forces::<R>(w);
+    pair_contacts(w, nl, b, m, dt)
+}
+
+/// Zero every disk's force (and torque, with rotation) before the contacts are summed.
+#[inline(always)]
+pub fn clear_forces<R: Rotation>(w: &mut World) {
     w.fx.iter_mut().for_each(|f| *f = 0.0);
     w.fy.iter_mut().for_each(|f| *f = 0.0);
     if R::ON {
         w.torque.iter_mut().for_each(|t| *t = 0.0);
     }
+}
+
+/// Every listed pair's contact force added into `w.fx`, `w.fy`, `w.torque`. Updates the springs
+/// and bonds in `nl`. Returns the largest overlap / d̄ of a touching pair. Inlined into the step,
+/// so it is compiled for the vector width the step was ([`crate::Isa`]).
+///
+/// Panics if `nl` was not last rebuilt for a world of `w`'s size (an O(1) check: the indices
+/// themselves were validated at that rebuild).
+#[inline(always)]
+pub fn pair_contacts<L, F, C, R, G, D>(
+    w: &mut World,
+    nl: &mut NeighborList,
+    b: &mut Block,
+    m: &Model<L, F, C, R, G, D>,
+    dt: f64,
+) -> f64
+where
+    L: ContactLaw,
+    F: Friction,
+    C: Cohesion,
+    R: Rotation,
+{
     let np = nl.pj.len();
-    assert!(checked_indices(nl, w.len()), "neighbour list is stale: rebuild it after changing the world");
+    assert!(nl.is_built_for(w) && w.is_consistent(), "neighbour list is stale: rebuild it after changing the world");
     b.best_delta = [0.0; BLOCK];
     b.best_rsum = [1.0; BLOCK];
     // Disk i's force and torque are summed in registers over its consecutive pairs (the list is
@@ -147,13 +175,15 @@ impl Accumulator {
 
 /// Disk arrays read by index from the pair list without a bounds check per access.
 ///
-/// Every index in the list is checked once per step against the world's size
-/// (`checked_indices`), which is what makes the unchecked reads and writes below sound.
+/// Sound because of the neighbour list's invariant: its last rebuild checked every pair index
+/// against the size of the world it was built for ([`NeighborList::rebuild`]), the world's
+/// per-disk arrays all have that length ([`World::check`], asserted at the same rebuild), and
+/// `pair_contacts` / `pair_forces` refuse a list not built for a world of this size
+/// ([`NeighborList::is_built_for`]) and a world whose arrays differ in length (O(1) checks). So no per-step scan of the indices is needed.
 #[inline(always)]
 fn at(v: &[f64], i: usize) -> f64 {
     debug_assert!(i < v.len());
-    // SAFETY: i < v.len(): every pair index was checked against the world's size (all disk
-    // arrays have that length) at the top of `contacts`.
+    // SAFETY: i < v.len(), by the rebuild invariant above.
     unsafe { *v.get_unchecked(i) }
 }
 
@@ -162,12 +192,6 @@ fn at_mut(v: &mut [f64], i: usize) -> &mut f64 {
     debug_assert!(i < v.len());
     // SAFETY: as for `at`.
     unsafe { v.get_unchecked_mut(i) }
-}
-
-/// Every pair index is below `n` (the disk arrays' length): a vectorised max, not a branch per pair.
-fn checked_indices(nl: &NeighborList, n: usize) -> bool {
-    let max = |v: &[u32]| v.iter().fold(0u32, |a, &b| a.max(b));
-    nl.pj.len() == nl.pi.len() && (nl.pj.is_empty() || (max(&nl.pi) as usize) < n && (max(&nl.pj) as usize) < n)
 }
 
 /// Pass 1: relative position (minimum image in x) and velocity of each pair, j to i.
@@ -370,7 +394,7 @@ where
     C: Cohesion,
     R: Rotation,
 {
-    assert!(checked_indices(nl, w.len()), "neighbour list is stale: rebuild it after changing the world");
+    assert!(nl.is_built_for(w) && w.is_consistent(), "neighbour list is stale: rebuild it after changing the world");
     let mut history = nl.clone();
     let mut b = Block::new();
     let mut out = Vec::new();

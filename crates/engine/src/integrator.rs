@@ -1,38 +1,47 @@
 //! Velocity Verlet (the scheme of LAMMPS `nve/sphere`): symplectic and time-reversible for the
 //! conservative part, so the energy of an undamped system does not drift (tested).
 //!
-//! `Engine::verlet_step` reads as the loop it is: half-kick → drift → neighbour update → forces
-//! (contacts, body forces, cover and drive) → half-kick → guard. The public entry points
-//! (`run`, `step_once`, `evaluate_forces`) compile it for the CPU's widest vector unit
-//! ([`Isa`]); the per-disk loops run over zipped slices so they vectorise, and the pair kernel
-//! is in [`crate::contact`].
+//! [`Engine::verlet_step`] reads as the loop it is, one named stage after another: half kick →
+//! drift → neighbour rebuild → clearing forces → contacts (with the overlap guard) → walls and
+//! body forces → cover and drive → half kick; the run loop adds the output. Each stage ends with
+//! a lap of a [`Timer`]: the step is generic over it, so with [`NoTimer`] (every run but
+//! `slipmap run --profile`) the laps compile to nothing. The public entry points (`run`,
+//! `step_once`, `evaluate_forces`, and [`Engine::run_scene`] for a scene's model) compile the
+//! step for the CPU's widest vector unit ([`Isa`]); the per-disk loops run over zipped slices so
+//! they vectorise, and the pair kernel is in [`crate::contact`].
 
 use crate::error::{Overload, PairKind, RunError};
 use crate::isa::Isa;
 use crate::law::{Cohesion, ContactLaw, Drive, Friction, Gravity, Model, Rotation};
-use crate::neighbor::NeighborList;
+use crate::neighbor::{NeighborList, PairHistory};
+use crate::profile::{NoTimer, Stage, Timer};
 use crate::sink::{Flow, Sample, Sink};
 use crate::world::{DiskKind, World};
 
 /// A world, its neighbour list and its clock.
+///
+/// Read through accessors; changed only by the engine's operations, each of which marks the
+/// forces stale when it must (a caller never has to).
 #[derive(Clone, Debug)]
 pub struct Engine {
-    pub world: World,
-    pub neighbors: NeighborList,
+    world: World,
+    neighbors: NeighborList,
     /// Time step (s).
-    pub dt: f64,
+    dt: f64,
     /// Steps since the clock's origin (the start of the drive): t = step · dt, never accumulated.
-    pub step: u64,
+    step: u64,
     /// Extra viscous damping on mobile disks (g/s); only the preparation uses it.
-    pub viscous: f64,
+    viscous: f64,
     /// Preparation with blades only (cm/s; 0 = off, as in every shear run): the cover descends
     /// at exactly this speed, whatever the forces on it, so its blades are pushed into the bed
     /// (see [`crate::packing`]).
-    pub cover_descent_cm_s: f64,
+    cover_descent_cm_s: f64,
     /// Overlap guard, as a fraction of the pair's mean diameter (paper: d/4).
-    pub overlap_limit: f64,
+    overlap_limit: f64,
     /// Largest overlap seen since the last reset (fraction of the pair's mean diameter).
-    pub max_overlap: f64,
+    max_overlap: f64,
+    /// False when the state or the model changed since the last force evaluation: the next run
+    /// then rebuilds the list and evaluates the forces before its first step.
     forces_current: bool,
     /// The instruction set the step is compiled for (speed only: every choice gives the same bytes).
     isa: Isa,
@@ -43,7 +52,13 @@ pub struct Engine {
 }
 
 impl Engine {
+    /// An engine over `world` with time step `dt` (s), neighbour skin `skin` (cm) and interaction
+    /// range beyond contact `bond_range` (cm). Panics if `world`'s arrays differ in length
+    /// ([`World::check`]; a world from [`World::new`] never does).
     pub fn new(world: World, dt: f64, skin: f64, bond_range: f64) -> Engine {
+        if let Err(e) = world.check() {
+            panic!("{e}");
+        }
         Engine {
             inv_inertia: world.inverse_inertia(),
             world,
@@ -58,6 +73,37 @@ impl Engine {
             isa: Isa::detect(),
             block: Default::default(),
         }
+    }
+
+    /// The disks and the cover.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The disks, the engine given up.
+    pub fn into_world(self) -> World {
+        self.world
+    }
+
+    /// The neighbour list with the contacts' history.
+    pub fn neighbors(&self) -> &NeighborList {
+        &self.neighbors
+    }
+
+    /// Time step (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// Steps since the clock's origin (the start of the drive).
+    pub fn step_number(&self) -> u64 {
+        self.step
+    }
+
+    /// Largest overlap since the engine was made or the run began (fraction of the pair's mean
+    /// diameter).
+    pub fn max_overlap(&self) -> f64 {
+        self.max_overlap
     }
 
     /// The instruction set the step runs with.
@@ -88,13 +134,70 @@ impl Engine {
         self.forces_current = false;
     }
 
-    /// Forces must be recomputed before the next step (after changing the model or the state).
-    pub fn invalidate(&mut self) {
+    /// Move the cover's tether (where the drive pulls from, PHYSICS.md §2.7) by `dx_cm` in x.
+    pub fn move_tether(&mut self, dx_cm: f64) {
+        if let Some(c) = &mut self.world.cover {
+            c.x0 += dx_cm;
+        }
         self.forces_current = false;
     }
 
+    /// The contacts' history (springs and bonds), as a packing stores it.
+    pub fn history(&self) -> Vec<PairHistory> {
+        self.neighbors.history()
+    }
+
+    /// Give the contacts a stored history (e.g. a packing's); the next run rebuilds the list
+    /// around it.
+    pub fn restore_history(&mut self, h: &[PairHistory]) {
+        self.neighbors.restore_history(h);
+        self.forces_current = false;
+    }
+
+    /// The next run rebuilds the list and evaluates the forces before its first step.
+    pub(crate) fn mark_forces_stale(&mut self) {
+        self.forces_current = false;
+    }
+
+    /// Start the largest-overlap record afresh (at the start of a shear).
+    pub(crate) fn reset_max_overlap(&mut self) {
+        self.max_overlap = 0.0;
+    }
+
+    /// Extra viscous damping on the grains (g/s; 0 = none), for the preparation's settling.
+    pub(crate) fn set_viscous(&mut self, g_s: f64) {
+        self.viscous = g_s;
+        self.forces_current = false;
+    }
+
+    /// Lower the cover at `cm_s` whatever the forces on it (0 = free again), for the bladed
+    /// preparation.
+    pub(crate) fn set_cover_descent(&mut self, cm_s: f64) {
+        self.cover_descent_cm_s = cm_s;
+    }
+
+    /// Stop the cover in y and leave it free there.
+    pub(crate) fn release_cover(&mut self) {
+        self.cover_descent_cm_s = 0.0;
+        if let Some(c) = &mut self.world.cover {
+            c.vy = 0.0;
+        }
+        self.world.place_cover_disks();
+        self.forces_current = false;
+    }
+
+    /// The same engine (time step, list parameters, largest overlap so far) over new disks with
+    /// the given contact history.
+    pub(crate) fn with_world(&self, world: World, history: &[PairHistory]) -> Engine {
+        let mut e = Engine::new(world, self.dt, self.neighbors.skin(), self.neighbors.bond_range());
+        e.max_overlap = self.max_overlap;
+        e.restore_history(history);
+        e
+    }
+
     /// Run `steps` steps, sending a row to `sink` every `sample_every` steps. Returns the steps
-    /// taken (fewer if the sink stopped the run).
+    /// taken (fewer if the sink stopped the run). Continues from the last step's forces unless
+    /// the state changed since.
     pub fn run<L, F, C, R, G, D, S>(
         &mut self,
         m: &Model<L, F, C, R, G, D>,
@@ -111,17 +214,17 @@ impl Engine {
         D: Drive,
         S: Sink + ?Sized,
     {
-        let isa = self.isa;
-        isa.run(#[inline(always)] || self.run_loop(m, steps, sample_every, sink))
+        self.run_timed(m, steps, sample_every, sink, &mut NoTimer)
     }
 
-    #[inline(always)]
-    fn run_loop<L, F, C, R, G, D, S>(
+    /// [`Engine::run`], each stage's time added to `timer`.
+    pub(crate) fn run_timed<L, F, C, R, G, D, S, T>(
         &mut self,
         m: &Model<L, F, C, R, G, D>,
         steps: u64,
         sample_every: u64,
         sink: &mut S,
+        timer: &mut T,
     ) -> Result<u64, RunError>
     where
         L: ContactLaw,
@@ -131,16 +234,43 @@ impl Engine {
         G: Gravity,
         D: Drive,
         S: Sink + ?Sized,
+        T: Timer,
+    {
+        let isa = self.isa;
+        isa.run(#[inline(always)] || self.run_loop(m, steps, sample_every, sink, timer))
+    }
+
+    #[inline(always)]
+    fn run_loop<L, F, C, R, G, D, S, T>(
+        &mut self,
+        m: &Model<L, F, C, R, G, D>,
+        steps: u64,
+        sample_every: u64,
+        sink: &mut S,
+        timer: &mut T,
+    ) -> Result<u64, RunError>
+    where
+        L: ContactLaw,
+        F: Friction,
+        C: Cohesion,
+        R: Rotation,
+        G: Gravity,
+        D: Drive,
+        S: Sink + ?Sized,
+        T: Timer,
     {
         let io = |e: std::io::Error| RunError::Sink { reason: e.to_string() };
         let every = sample_every.max(1);
+        timer.restart();
         if !self.forces_current {
             self.refresh_neighbors()?;
-            self.forces(m)?;
+            timer.lap(Stage::NeighborRebuild);
+            self.forces(m, timer)?;
         }
         let (mut sum_fx, mut sum_fy, mut n_acc) = (0.0, 0.0, 0u64);
         for k in 1..=steps {
-            self.verlet_step(m)?;
+            self.verlet_step(m, timer)?;
+            // Output: the grains' force on the cover, averaged over the output interval.
             if let Some(c) = &self.world.cover {
                 sum_fx += c.fx_grains;
                 sum_fy += c.fy_grains;
@@ -160,9 +290,11 @@ impl Engine {
                 };
                 (sum_fx, sum_fy, n_acc) = (0.0, 0.0, 0);
                 if sink.record(&s).map_err(io)? == Flow::Stop {
+                    timer.lap(Stage::Output);
                     return Ok(k);
                 }
             }
+            timer.lap(Stage::Output);
         }
         Ok(steps)
     }
@@ -180,8 +312,9 @@ impl Engine {
         self.run(m, 1, u64::MAX, &mut crate::sink::NullSink).map(|_| ())
     }
 
+    /// One velocity-Verlet step, stage by stage (each stage's time lapped into `timer`).
     #[inline(always)]
-    fn verlet_step<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
+    fn verlet_step<L, F, C, R, G, D, T>(&mut self, m: &Model<L, F, C, R, G, D>, timer: &mut T) -> Result<(), RunError>
     where
         L: ContactLaw,
         F: Friction,
@@ -189,12 +322,18 @@ impl Engine {
         R: Rotation,
         G: Gravity,
         D: Drive,
+        T: Timer,
     {
         let dt = self.dt;
         self.half_kick(m, 0.5 * dt);
+        timer.lap(Stage::HalfKick);
         self.drift(m, dt);
-        self.update_and_forces(m)?;
+        timer.lap(Stage::Drift);
+        self.update_neighbors()?;
+        timer.lap(Stage::NeighborRebuild);
+        self.forces(m, timer)?;
         self.half_kick(m, 0.5 * dt);
+        timer.lap(Stage::HalfKick);
         Ok(())
     }
 
@@ -210,23 +349,22 @@ impl Engine {
         D: Drive,
     {
         let isa = self.isa;
-        isa.run(#[inline(always)] || self.update_and_forces(m))
+        isa.run(
+            #[inline(always)]
+            || {
+                self.update_neighbors()?;
+                self.forces(m, &mut NoTimer)
+            },
+        )
     }
 
+    /// Stage "neighbour rebuild": the list rebuilt when some disk moved more than skin/2.
     #[inline(always)]
-    fn update_and_forces<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
-    where
-        L: ContactLaw,
-        F: Friction,
-        C: Cohesion,
-        R: Rotation,
-        G: Gravity,
-        D: Drive,
-    {
+    fn update_neighbors(&mut self) -> Result<(), RunError> {
         if self.neighbors.needs_rebuild(&self.world) {
             self.refresh_neighbors()?;
         }
-        self.forces(m)
+        Ok(())
     }
 
     fn refresh_neighbors(&mut self) -> Result<(), RunError> {
@@ -321,9 +459,11 @@ impl Engine {
         w.place_cover_disks();
     }
 
-    /// All forces at the current positions: contacts, gravity, extra damping, cover and drive.
+    /// All forces at the current positions, in four stages: clearing forces, contacts (and the
+    /// overlap guard), walls and body forces (gravity, the preparation's damping), cover and
+    /// drive.
     #[inline(always)]
-    fn forces<L, F, C, R, G, D>(&mut self, m: &Model<L, F, C, R, G, D>) -> Result<(), RunError>
+    fn forces<L, F, C, R, G, D, T>(&mut self, m: &Model<L, F, C, R, G, D>, timer: &mut T) -> Result<(), RunError>
     where
         L: ContactLaw,
         F: Friction,
@@ -331,12 +471,28 @@ impl Engine {
         R: Rotation,
         G: Gravity,
         D: Drive,
+        T: Timer,
     {
-        let worst = crate::contact::contacts(&mut self.world, &mut self.neighbors, &mut self.block, m, self.dt);
+        crate::contact::clear_forces::<R>(&mut self.world);
+        timer.lap(Stage::ClearForces);
+        let worst = crate::contact::pair_contacts(&mut self.world, &mut self.neighbors, &mut self.block, m, self.dt);
         self.max_overlap = self.max_overlap.max(worst);
         if worst > self.overlap_limit {
             return Err(self.overlap_error(m));
         }
+        timer.lap(Stage::Contacts);
+        self.body_forces(m);
+        timer.lap(Stage::WallsAndBodyForces);
+        self.cover_and_drive(m);
+        timer.lap(Stage::CoverAndDrive);
+        self.forces_current = true;
+        Ok(())
+    }
+
+    /// Gravity on the grains (paper: g) and the preparation's extra damping. The walls — the
+    /// bottom row and the cover — act through contacts.
+    #[inline(always)]
+    fn body_forces<L, F, C, R, G: Gravity, D>(&mut self, m: &Model<L, F, C, R, G, D>) {
         let w = &mut self.world;
         if G::ON {
             let g = m.gravity.g();
@@ -350,6 +506,12 @@ impl Engine {
                 w.fy[i] -= self.viscous * w.vy[i];
             }
         }
+    }
+
+    /// The grains' force on the cover (summed over its disks) and the drive's.
+    #[inline(always)]
+    fn cover_and_drive<L, F, C, R, G, D: Drive>(&mut self, m: &Model<L, F, C, R, G, D>) {
+        let w = &mut self.world;
         let t = self.step as f64 * self.dt;
         let range = w.cover_range();
         if let Some(c) = &mut w.cover {
@@ -364,8 +526,6 @@ impl Engine {
                 -fx
             };
         }
-        self.forces_current = true;
-        Ok(())
     }
 
     fn overlap_error<L: ContactLaw, F, C, R, G, D>(&self, m: &Model<L, F, C, R, G, D>) -> RunError {

@@ -373,8 +373,9 @@ pub enum LawChoice {
     Hooke(Hooke),
 }
 
-/// Code generic over the model: `dispatch` calls `run` with the concrete types once.
-pub trait ModelVisitor {
+/// Code generic over the model: `dispatch` calls `visit` with the concrete types once. Crate-private:
+/// its one implementation is the entry point [`crate::Engine::run_scene`] (`crate::program`).
+pub(crate) trait ModelVisitor {
     type Out;
     fn visit<L: ContactLaw, F: Friction, C: Cohesion, R: Rotation, G: Gravity, D: Drive>(
         self,
@@ -383,7 +384,7 @@ pub trait ModelVisitor {
 }
 
 /// Pick the concrete types for `spec` (the only runtime branch on effects) and call the visitor.
-pub fn dispatch<V: ModelVisitor>(spec: &ModelSpec, v: V) -> V::Out {
+pub(crate) fn dispatch<V: ModelVisitor>(spec: &ModelSpec, v: V) -> V::Out {
     match (spec.law, spec.limit_damping) {
         (LawChoice::Paper(l), false) => with_friction(spec, l, v),
         (LawChoice::Paper(l), true) => with_friction(spec, LimitDamping(l), v),

@@ -15,9 +15,12 @@
 //!   keyed by [`packing_key`]).
 //! - [`shear`] runs the drive and pushes [`Sample`] rows into a [`Sink`].
 //!
-//! Contact laws and effects ([`law`]) are small types chosen once per scene by [`law::dispatch`];
+//! Contact laws and effects ([`law`]) are small types chosen once per scene by `law::dispatch`;
 //! the Verlet step ([`Engine::step_once`]) is monomorphised over them, so an effect that is off is
-//! not in the compiled step.
+//! not in the compiled step. Every run of a scene's model — the preparation's stages, the shear,
+//! the benchmarks — goes through one entry point, [`Engine::run_scene`], with a [`Run`] saying
+//! how many steps, in what chunks, what looks at the state between them, and whether the
+//! step's named stages are timed ([`profile`]).
 //!
 //! ```
 //! use slipmap_engine::{prepare, shear, Plan, Scene, SignalBuffer};
@@ -54,6 +57,8 @@ pub mod law;
 pub mod neighbor;
 pub mod packing;
 pub mod plan;
+pub mod profile;
+pub mod program;
 pub mod scene;
 pub mod sink;
 pub mod world;
@@ -62,6 +67,9 @@ pub use error::{EngineError, Overload, PairKind, Refusal, RunError, SceneError};
 pub use integrator::{Engine, EnergyTerms};
 pub use contact::PairForce;
 pub use isa::Isa;
+pub use neighbor::{NeighborList, PairHistory};
+pub use profile::{Stage, StageTimer, StageTimes};
+pub use program::{Frame, Run};
 pub use packing::{engine_from_packing, packing_key, prepare, Packing};
 
 pub use plan::{preflight, Plan, Preflight};
@@ -69,7 +77,6 @@ pub use scene::{Scene, Stiffness};
 pub use sink::{CsvSink, Flow, NullSink, Sample, SignalBuffer, Sink, Tee, SIGNAL_HEADER};
 pub use world::{Disk, DiskKind, World};
 
-use law::{dispatch, Cohesion, ContactLaw, Drive, Friction, Gravity, Model, ModelVisitor, Rotation};
 use serde::{Deserialize, Serialize};
 
 /// Engine version: part of every packing key and cell hash, so a new engine never reuses old results.
@@ -91,60 +98,6 @@ pub struct Outcome {
     pub neighbor_builds: u64,
 }
 
-struct Shear<'a, S: Sink + ?Sized> {
-    engine: &'a mut Engine,
-    steps: u64,
-    every: u64,
-    sink: &'a mut S,
-    /// Call `observer` every `frame_every` steps (0 = never); runs in chunks, which gives the same
-    /// trajectory and rows as one call because chunks are whole output intervals.
-    frame_every: u64,
-    observer: &'a mut dyn FnMut(&Engine),
-}
-
-impl<S: Sink + ?Sized> ModelVisitor for Shear<'_, S> {
-    type Out = Result<u64, RunError>;
-    fn visit<L: ContactLaw, F: Friction, C: Cohesion, R: Rotation, G: Gravity, D: Drive>(
-        self,
-        m: Model<L, F, C, R, G, D>,
-    ) -> Self::Out {
-        if self.frame_every == 0 {
-            return self.engine.run(&m, self.steps, self.every, self.sink);
-        }
-        let chunk = self.frame_every.div_ceil(self.every) * self.every;
-        let mut done = 0;
-        (self.observer)(self.engine);
-        while done < self.steps {
-            let n = chunk.min(self.steps - done);
-            let taken = self.engine.run(&m, n, self.every, self.sink)?;
-            done += taken;
-            (self.observer)(self.engine);
-            if taken < n {
-                break;
-            }
-        }
-        Ok(done)
-    }
-}
-
-struct ContactForces<'a>(&'a Engine);
-
-impl ModelVisitor for ContactForces<'_> {
-    type Out = Result<Vec<contact::PairForce>, RunError>;
-    fn visit<L: ContactLaw, F: Friction, C: Cohesion, R: Rotation, G: Gravity, D: Drive>(
-        self,
-        m: Model<L, F, C, R, G, D>,
-    ) -> Self::Out {
-        self.0.contact_forces(&m)
-    }
-}
-
-/// Every interacting pair's force at the engine's current state under `plan`'s shear model
-/// ([`Engine::contact_forces`]), e.g. for a contact dump next to trajectory frames.
-pub fn contact_forces(plan: &Plan, engine: &Engine) -> Result<Vec<contact::PairForce>, RunError> {
-    dispatch(&plan.shear_model(), ContactForces(engine))
-}
-
 /// Shear `packing` as `plan` says, pushing rows into `sink`.
 ///
 /// The sink is a trait object: it is called once per output row, not per pair, and the step's
@@ -157,33 +110,44 @@ pub fn shear(plan: &Plan, packing: &Packing, sink: &mut dyn Sink) -> Result<Outc
 
 /// Shear an engine already at the start of the drive (see [`engine_from_packing`]).
 pub fn shear_engine(plan: &Plan, engine: &mut Engine, sink: &mut dyn Sink) -> Result<Outcome, RunError> {
-    shear_observed(plan, engine, sink, 0, &mut |_| {})
+    shear_observed(plan, engine, sink, 0, &mut |_| {}, None)
 }
 
 /// [`shear_engine`], also showing the state to `observer` at the start and every `frame_every`
-/// steps (rounded up to whole output intervals), e.g. to write trajectory frames.
+/// steps (rounded up to whole output intervals; 0 = never), e.g. to write trajectory frames, and
+/// adding each stage's seconds to `profile` when given.
 pub fn shear_observed(
     plan: &Plan,
     engine: &mut Engine,
     sink: &mut dyn Sink,
     frame_every: u64,
-    observer: &mut dyn FnMut(&Engine),
+    observer: &mut dyn FnMut(&Frame<'_>),
+    profile: Option<&mut StageTimer>,
 ) -> Result<Outcome, RunError> {
     let pf = &plan.preflight;
     let io = |e: std::io::Error| RunError::Sink { reason: e.to_string() };
     sink.begin(pf.dt_s, pf.sample_every, pf.shear_steps).map_err(io)?;
-    engine.max_overlap = 0.0;
-    let builds0 = engine.neighbors.builds;
-    let steps = dispatch(
-        &plan.shear_model(),
-        Shear { engine, steps: pf.shear_steps, every: pf.sample_every, sink, frame_every, observer },
-    )?;
+    engine.reset_max_overlap();
+    let builds0 = engine.neighbors().builds();
+    let mut show = |f: &Frame<'_>| {
+        observer(f);
+        Flow::Continue
+    };
+    // Chunks of whole output intervals give the same trajectory and rows as one chunk.
+    let run = Run {
+        steps: pf.shear_steps,
+        sample_every: pf.sample_every,
+        chunk: frame_every.div_ceil(pf.sample_every.max(1)) * pf.sample_every,
+        between: if frame_every == 0 { None } else { Some(&mut show) },
+        profile,
+    };
+    let steps = engine.run_scene(&plan.shear_model(), run, sink)?;
     sink.finish().map_err(io)?;
     Ok(Outcome {
         steps,
         sim_time_s: steps as f64 * pf.dt_s,
         stopped_early: steps < pf.shear_steps,
-        max_overlap_d: engine.max_overlap,
-        neighbor_builds: engine.neighbors.builds - builds0,
+        max_overlap_d: engine.max_overlap(),
+        neighbor_builds: engine.neighbors().builds() - builds0,
     })
 }

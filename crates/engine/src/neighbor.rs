@@ -9,27 +9,36 @@
 
 use crate::world::World;
 
+/// A contact's history as it is stored with a packing: (i, j, tangential spring x, y (cm), bonded).
+pub type PairHistory = (u32, u32, f64, f64, bool);
+
 /// Pairs and their history.
+///
+/// Invariant (what lets the pair kernel index the disk arrays unchecked): after a rebuild for a
+/// world of n disks, every pair index is below n, and all per-pair arrays have one length. Only
+/// [`NeighborList::rebuild`] sets the pairs for use; a restored history must be rebuilt first
+/// ([`NeighborList::is_built_for`] is false until then).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct NeighborList {
-    pub pi: Vec<u32>,
-    pub pj: Vec<u32>,
+    pub(crate) pi: Vec<u32>,
+    pub(crate) pj: Vec<u32>,
     /// Tangential spring (Cundall–Strack elongation vector, cm), paper eqs. 3–4.
-    pub shear_x: Vec<f64>,
-    pub shear_y: Vec<f64>,
+    pub(crate) shear_x: Vec<f64>,
+    pub(crate) shear_y: Vec<f64>,
     /// Cohesion bond present (PHYSICS.md §2.5).
-    pub bonded: Vec<bool>,
+    pub(crate) bonded: Vec<bool>,
     /// Per pair, computed once per rebuild: sum of radii (d̄) and reduced mass m_i m_j/(m_i + m_j)
     /// (m_i for a frozen partner), so the step does no division for them.
-    pub rsum: Vec<f64>,
-    pub meff: Vec<f64>,
-    /// Positions at the last build, for the displacement check.
+    pub(crate) rsum: Vec<f64>,
+    pub(crate) meff: Vec<f64>,
+    /// Positions at the last build, for the displacement check; empty until the first build
+    /// (and after a restored history), so the list counts as built for no world.
     x_built: Vec<f64>,
     y_built: Vec<f64>,
     /// Skin (cm) and the extra range beyond contact (bond range, cm).
-    pub skin: f64,
-    pub extra: f64,
-    pub builds: u64,
+    skin: f64,
+    extra: f64,
+    builds: u64,
     // Scratch, kept to avoid allocating on rebuild.
     cell_start: Vec<u32>,
     cell_disks: Vec<u32>,
@@ -55,6 +64,75 @@ impl NeighborList {
         self.pi.is_empty()
     }
 
+    /// Skin (cm): the margin beyond the interaction range kept in the list.
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// The range beyond contact at which pairs interact (the cohesion bond's range, cm).
+    pub fn bond_range(&self) -> f64 {
+        self.extra
+    }
+
+    /// Rebuilds since the list was made.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// True when the list was last built for a world of `w`'s size: its pair indices are then
+    /// valid indices of `w`'s disk arrays (the invariant above).
+    #[inline(always)]
+    pub fn is_built_for(&self, w: &World) -> bool {
+        self.x_built.len() == w.len()
+    }
+
+    /// Pair k's disks (i mobile, i < j).
+    pub fn pair(&self, k: usize) -> (usize, usize) {
+        (self.pi[k] as usize, self.pj[k] as usize)
+    }
+
+    /// Pair k's tangential spring (Cundall–Strack elongation, cm; paper eqs. 3–4).
+    pub fn spring(&self, k: usize) -> (f64, f64) {
+        (self.shear_x[k], self.shear_y[k])
+    }
+
+    /// True while pair k holds a cohesion bond (PHYSICS.md §2.5).
+    pub fn is_bonded(&self, k: usize) -> bool {
+        self.bonded[k]
+    }
+
+    /// Cohesion bonds held.
+    pub fn bonds(&self) -> usize {
+        self.bonded.iter().filter(|&&b| b).count()
+    }
+
+    /// Pair k's reduced mass m_i m_j/(m_i + m_j) (g; m_i for a frozen partner).
+    pub fn reduced_mass(&self, k: usize) -> f64 {
+        self.meff[k]
+    }
+
+    /// The pairs that carry history (a stretched spring or a bond), as a packing stores them.
+    pub fn history(&self) -> Vec<PairHistory> {
+        (0..self.len())
+            .filter(|&k| self.shear_x[k] != 0.0 || self.shear_y[k] != 0.0 || self.bonded[k])
+            .map(|k| (self.pi[k], self.pj[k], self.shear_x[k], self.shear_y[k], self.bonded[k]))
+            .collect()
+    }
+
+    /// Replace the list with a stored history. The list is then built for no world: the next
+    /// rebuild keeps the history of the pairs it finds in range (and validates their indices).
+    pub fn restore_history(&mut self, h: &[PairHistory]) {
+        self.pi = h.iter().map(|t| t.0).collect();
+        self.pj = h.iter().map(|t| t.1).collect();
+        self.shear_x = h.iter().map(|t| t.2).collect();
+        self.shear_y = h.iter().map(|t| t.3).collect();
+        self.bonded = h.iter().map(|t| t.4).collect();
+        self.rsum.clear();
+        self.meff.clear();
+        self.x_built.clear();
+        self.y_built.clear();
+    }
+
     /// True when some disk has moved more than skin/2 since the last build, or a position is
     /// not finite (NaN compares false, so it triggers a rebuild, where it is reported).
     #[inline(always)]
@@ -78,7 +156,13 @@ impl NeighborList {
 
     /// Rebuild from a cell list, keeping the history of pairs that persist.
     /// Returns the index of a disk with a non-finite position, if any (nothing is built then).
+    ///
+    /// Panics on a world whose arrays differ in length ([`World::check`]; the engine checks a
+    /// world from a file before it gets here).
     pub fn rebuild(&mut self, w: &World) -> Result<(), usize> {
+        if let Err(e) = w.check() {
+            panic!("{e}");
+        }
         if let Some(bad) = (0..w.len()).find(|&i| !(w.x[i].is_finite() && w.y[i].is_finite())) {
             return Err(bad);
         }
@@ -93,6 +177,13 @@ impl NeighborList {
             self.candidates_cells(w, ncx, cutoff);
         }
         self.carry_history();
+        // The invariant the pair kernel's unchecked indexing rests on, checked once here rather
+        // than every step: the candidates came from `0..w.len()`, so this never fails.
+        let max = |v: &[u32]| v.iter().fold(0u32, |a, &b| a.max(b));
+        assert!(
+            self.pi.len() == self.pj.len() && (self.pi.is_empty() || (max(&self.pi) as usize) < w.len() && (max(&self.pj) as usize) < w.len()),
+            "neighbour list: a pair index outside the world"
+        );
         self.rsum.clear();
         self.meff.clear();
         for k in 0..self.pi.len() {

@@ -27,10 +27,12 @@ use sha2::{Digest, Sha256};
 
 use crate::error::RunError;
 use crate::integrator::Engine;
-use crate::law::{dispatch, Cohesion, ContactLaw, Drive, Friction, Gravity, Model, ModelSpec, ModelVisitor, Rotation};
+use crate::law::ModelSpec;
+use crate::neighbor::PairHistory;
 use crate::plan::{cover_disks, model_spec, Plan};
 use crate::scene::{Protocol, Scene};
-use crate::sink::NullSink;
+use crate::program::{Frame, Run};
+use crate::sink::{Flow, NullSink};
 use crate::world::{Disk, DiskKind, World};
 
 /// A prepared packing: the state at the end of the preparation, contact history included.
@@ -40,7 +42,7 @@ pub struct Packing {
     pub key: String,
     pub world: World,
     /// Pairs in the neighbour list with their tangential spring and bond: (i, j, s_x, s_y, bonded).
-    pub history: Vec<(u32, u32, f64, f64, bool)>,
+    pub history: Vec<PairHistory>,
     /// Largest overlap seen during the preparation (d).
     pub max_overlap_d: f64,
 }
@@ -73,26 +75,11 @@ pub fn packing_key(scene: &Scene) -> String {
     h.iter().take(12).map(|b| format!("{b:02x}")).collect()
 }
 
-/// Run one preparation stage with the given model.
-struct Stage<'a> {
-    engine: &'a mut Engine,
-    steps: u64,
-}
-
-impl ModelVisitor for Stage<'_> {
-    type Out = Result<u64, RunError>;
-    fn visit<L: ContactLaw, F: Friction, C: Cohesion, R: Rotation, G: Gravity, D: Drive>(
-        self,
-        m: Model<L, F, C, R, G, D>,
-    ) -> Self::Out {
-        self.engine.invalidate();
-        self.engine.run(&m, self.steps, u64::MAX, &mut NullSink)
-    }
-}
-
+/// One preparation stage: `seconds` of the model `spec` (a stage always starts from forces
+/// evaluated afresh under its model, [`Engine::run_scene`]).
 fn stage(engine: &mut Engine, spec: &ModelSpec, seconds: f64) -> Result<(), RunError> {
-    let steps = (seconds / engine.dt).round() as u64;
-    dispatch(spec, Stage { engine, steps })?;
+    let steps = (seconds / engine.dt()).round() as u64;
+    engine.run_scene(spec, Run::steps(steps), &mut NullSink)?;
     Ok(())
 }
 
@@ -100,22 +87,10 @@ fn stage(engine: &mut Engine, spec: &ModelSpec, seconds: f64) -> Result<(), RunE
 /// `y` (cm) if given; unless `keep_pillars`, the bottom disks past the bottom row (the pillars)
 /// removed with their pairs' history; every other disk and pair's history kept.
 fn rebuilt(engine: Engine, scene: &Scene, cover_at: Option<f64>, keep_pillars: bool) -> Engine {
-    let w = &engine.world;
+    let w = engine.world();
     let bottom_kept = if keep_pillars { w.len() } else { w.n_mobile + w.n_cover + scene.cell.disks_per_row };
     let old: Vec<(Option<usize>, Disk)> = (0..bottom_kept)
-        .map(|i| {
-            let d = Disk {
-                kind: w.kind(i),
-                x: w.x[i],
-                y: w.y[i],
-                vx: w.vx[i],
-                vy: w.vy[i],
-                omega: w.omega[i],
-                radius: w.radius[i],
-                mass: w.mass[i],
-            };
-            (Some(i), d)
-        })
+        .map(|i| (Some(i), w.disk(i)))
         .chain(cover_at.into_iter().flat_map(|y| cover_row(scene, y)).map(|d| (None, d)))
         .collect();
     // World::new orders the disks by kind, stable within a kind: the same order here gives each
@@ -132,18 +107,14 @@ fn rebuilt(engine: Engine, scene: &Scene, cover_at: Option<f64>, keep_pillars: b
             }
         }
     }
-    let history: Vec<_> = snapshot_history(&engine)
+    let history: Vec<_> = engine
+        .history()
         .into_iter()
         .filter(|&(_, j, ..)| (j as usize) < bottom_kept)
         .map(|(i, j, sx, sy, b)| (new_index[i as usize], new_index[j as usize], sx, sy, b))
         .collect();
     let disks: Vec<Disk> = old.into_iter().map(|(_, d)| d).collect();
-    let mut world = World::new(w.length, &disks, scene.cover.mass_g);
-    world.fx.iter_mut().for_each(|f| *f = 0.0);
-    let mut e = Engine::new(world, engine.dt, engine.neighbors.skin, engine.neighbors.extra);
-    e.max_overlap = engine.max_overlap;
-    restore_history(&mut e, &history);
-    e
+    engine.with_world(World::new(w.length(), &disks, scene.cover.mass_g), &history)
 }
 
 /// Speed at which the bladed cover is lowered into the settled bed (d/s).
@@ -158,17 +129,27 @@ fn lower_cover(engine: &mut Engine, spec: &ModelSpec, scene: &Scene) -> Result<(
     let speed = LOWERING_D_S * d;
     // At most until the blade tips reach the bottom row (a short settling may leave the bed
     // still falling: the cover follows it).
-    let c = engine.world.cover.as_ref().expect("a bladed cell has a cover");
+    let c = engine.world().cover().expect("a bladed cell has a cover");
     let depth = c.y - scene.cover.blade_disks as f64 * d;
-    let max_steps = (depth / speed / engine.dt).ceil() as u64;
+    let max_steps = (depth / speed / engine.dt()).ceil() as u64;
     let weight = scene.cover.mass_g * scene.cell.gravity_cm_s2;
-    engine.cover_descent_cm_s = speed;
-    let steps = dispatch(spec, Lowering { engine: &mut *engine, row: scene.cell.disks_per_row, weight, max_steps })?;
-    engine.cover_descent_cm_s = 0.0;
-    let c = engine.world.cover.as_mut().expect("a bladed cell has a cover");
-    c.vy = 0.0;
-    engine.world.place_cover_disks();
-    engine.invalidate();
+    // Short runs until the grains' upward force on the cover row's disks (the first
+    // `disks_per_row` cover disks) reaches the cover's weight: whole chunks of 10 steps, so the
+    // last may pass `max_steps`.
+    const CHUNK: u64 = 10;
+    let (first, row) = (engine.world().n_mobile(), scene.cell.disks_per_row);
+    let mut carried = |f: &Frame<'_>| {
+        let sum = f.engine.world().fy()[first..first + row].iter().sum::<f64>();
+        if f.steps > 0 && sum > 0.0 && sum >= weight {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    };
+    engine.set_cover_descent(speed);
+    let run = Run { steps: max_steps.div_ceil(CHUNK) * CHUNK, chunk: CHUNK, between: Some(&mut carried), ..Run::steps(0) };
+    let steps = engine.run_scene(spec, run, &mut NullSink)?;
+    engine.release_cover();
     if steps >= max_steps {
         return Err(RunError::Packing {
             reason: format!(
@@ -178,37 +159,6 @@ fn lower_cover(engine: &mut Engine, spec: &ModelSpec, scene: &Scene) -> Result<(
         });
     }
     Ok(())
-}
-
-/// Steps the engine in short runs until the grains' upward force on the cover row's disks (the
-/// first `row` cover disks) reaches `weight` (dyn), or `max_steps`; returns the steps taken.
-struct Lowering<'a> {
-    engine: &'a mut Engine,
-    row: usize,
-    weight: f64,
-    max_steps: u64,
-}
-
-impl ModelVisitor for Lowering<'_> {
-    type Out = Result<u64, RunError>;
-    fn visit<L: ContactLaw, F: Friction, C: Cohesion, R: Rotation, G: Gravity, D: Drive>(
-        self,
-        m: Model<L, F, C, R, G, D>,
-    ) -> Self::Out {
-        const CHUNK: u64 = 10;
-        self.engine.invalidate();
-        let first = self.engine.world.n_mobile;
-        let mut steps = 0;
-        while steps < self.max_steps {
-            steps += self.engine.run(&m, CHUNK, u64::MAX, &mut NullSink)?;
-            let w = &self.engine.world;
-            let carried = w.fy[first..first + self.row].iter().sum::<f64>();
-            if carried > 0.0 && carried >= self.weight {
-                break;
-            }
-        }
-        Ok(steps)
-    }
 }
 
 /// Prepare the packing of `plan` (deterministic from `packing.seed`).
@@ -309,11 +259,11 @@ pub fn prepare(plan: &Plan) -> Result<Packing, RunError> {
     let settle = model_spec(scene, settle_friction, None);
     let shear_mu = model_spec(scene, true, None);
 
-    engine.viscous = p.viscous_g_s;
+    engine.set_viscous(p.viscous_g_s);
     stage(&mut engine, &settle, p.settle_s)?;
-    engine.viscous = 0.0;
+    engine.set_viscous(0.0);
     stage(&mut engine, &settle, p.relax_s)?;
-    let top_centre = |e: &Engine| (0..e.world.n_mobile).map(|i| e.world.y[i]).fold(f64::NEG_INFINITY, f64::max);
+    let top_centre = |e: &Engine| e.world().y()[..e.world().n_mobile()].iter().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
     if scene.cover.blades {
         // The blade tips 1 d above the highest grain centre, then the cover lowered into the
         // bed (still the settling model: frictionless for `dense`) until its row rests on the
@@ -335,12 +285,7 @@ pub fn prepare(plan: &Plan) -> Result<Packing, RunError> {
         engine = rebuilt(engine, scene, Some(y), false);
     }
     stage(&mut engine, &shear_mu, p.cover_settle_s)?;
-    Ok(Packing {
-        key: packing_key(scene),
-        history: snapshot_history(&engine),
-        max_overlap_d: engine.max_overlap,
-        world: engine.world,
-    })
+    Ok(Packing { key: packing_key(scene), history: engine.history(), max_overlap_d: engine.max_overlap(), world: engine.into_world() })
 }
 
 /// An engine ready to shear from `packing` with the plan's time step; the clock starts at 0 and
@@ -352,30 +297,13 @@ pub fn engine_from_packing(plan: &Plan, packing: &Packing) -> Result<Engine, Run
             reason: format!("packing key {} is not this scene's {}", packing.key, packing_key(scene)),
         });
     }
+    packing.world.check().map_err(|reason| RunError::Packing { reason })?;
     let d = scene.cell.diameter_cm;
     let bond_range = if scene.cohesion.enabled { scene.cohesion.range_fraction * d } else { 0.0 };
     let mut engine = Engine::new(packing.world.clone(), plan.preflight.dt_s, scene.numerics.skin_d * d, bond_range);
-    restore_history(&mut engine, &packing.history);
+    engine.restore_history(&packing.history);
     engine.reset_clock();
     Ok(engine)
-}
-
-fn snapshot_history(e: &Engine) -> Vec<(u32, u32, f64, f64, bool)> {
-    let nl = &e.neighbors;
-    (0..nl.len())
-        .filter(|&k| nl.shear_x[k] != 0.0 || nl.shear_y[k] != 0.0 || nl.bonded[k])
-        .map(|k| (nl.pi[k], nl.pj[k], nl.shear_x[k], nl.shear_y[k], nl.bonded[k]))
-        .collect()
-}
-
-fn restore_history(e: &mut Engine, h: &[(u32, u32, f64, f64, bool)]) {
-    let nl = &mut e.neighbors;
-    nl.pi = h.iter().map(|t| t.0).collect();
-    nl.pj = h.iter().map(|t| t.1).collect();
-    nl.shear_x = h.iter().map(|t| t.2).collect();
-    nl.shear_y = h.iter().map(|t| t.3).collect();
-    nl.bonded = h.iter().map(|t| t.4).collect();
-    e.invalidate();
 }
 
 fn disk(kind: DiskKind, x: f64, y: f64, radius: f64, mass: f64) -> Disk {

@@ -54,26 +54,164 @@ pub struct Cover {
 }
 
 /// All state that evolves.
+///
+/// Read through its accessors; the engine changes it through named operations. Invariant: every
+/// per-disk array has [`World::len`] entries (checked once where a world enters the engine,
+/// [`World::check`]), which the pair kernel's unchecked indexing relies on.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct World {
-    pub n_mobile: usize,
-    pub n_cover: usize,
-    pub n_bottom: usize,
+    pub(crate) n_mobile: usize,
+    pub(crate) n_cover: usize,
+    pub(crate) n_bottom: usize,
     /// Periodic length in x (cm); positions are kept in [0, length).
-    pub length: f64,
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
-    pub vx: Vec<f64>,
-    pub vy: Vec<f64>,
-    pub omega: Vec<f64>,
-    pub fx: Vec<f64>,
-    pub fy: Vec<f64>,
-    pub torque: Vec<f64>,
-    pub radius: Vec<f64>,
-    pub mass: Vec<f64>,
+    pub(crate) length: f64,
+    pub(crate) x: Vec<f64>,
+    pub(crate) y: Vec<f64>,
+    pub(crate) vx: Vec<f64>,
+    pub(crate) vy: Vec<f64>,
+    pub(crate) omega: Vec<f64>,
+    pub(crate) fx: Vec<f64>,
+    pub(crate) fy: Vec<f64>,
+    pub(crate) torque: Vec<f64>,
+    pub(crate) radius: Vec<f64>,
+    pub(crate) mass: Vec<f64>,
     /// 1/m; 0 for bottom disks (infinite mass).
-    pub inv_mass: Vec<f64>,
-    pub cover: Option<Cover>,
+    pub(crate) inv_mass: Vec<f64>,
+    pub(crate) cover: Option<Cover>,
+}
+
+/// Read accessors: positions (cm), velocities (cm/s), angular velocities (rad/s), the forces
+/// (dyn) and torques (dyn cm) of the last force evaluation, radii (cm), masses (g), per disk in
+/// index order (mobile, cover, bottom).
+impl World {
+    pub fn n_mobile(&self) -> usize {
+        self.n_mobile
+    }
+    pub fn n_cover(&self) -> usize {
+        self.n_cover
+    }
+    pub fn n_bottom(&self) -> usize {
+        self.n_bottom
+    }
+    /// Periodic length in x (cm).
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+    pub fn x(&self) -> &[f64] {
+        &self.x
+    }
+    pub fn y(&self) -> &[f64] {
+        &self.y
+    }
+    pub fn vx(&self) -> &[f64] {
+        &self.vx
+    }
+    pub fn vy(&self) -> &[f64] {
+        &self.vy
+    }
+    pub fn omega(&self) -> &[f64] {
+        &self.omega
+    }
+    pub fn fx(&self) -> &[f64] {
+        &self.fx
+    }
+    pub fn fy(&self) -> &[f64] {
+        &self.fy
+    }
+    pub fn torque(&self) -> &[f64] {
+        &self.torque
+    }
+    pub fn radius(&self) -> &[f64] {
+        &self.radius
+    }
+    pub fn mass(&self) -> &[f64] {
+        &self.mass
+    }
+    /// 1/m (1/g); 0 for bottom disks.
+    pub fn inv_mass(&self) -> &[f64] {
+        &self.inv_mass
+    }
+    pub fn cover(&self) -> Option<&Cover> {
+        self.cover.as_ref()
+    }
+
+    /// Disk i as a builder would describe it.
+    pub fn disk(&self, i: usize) -> Disk {
+        Disk {
+            kind: self.kind(i),
+            x: self.x[i],
+            y: self.y[i],
+            vx: self.vx[i],
+            vy: self.vy[i],
+            omega: self.omega[i],
+            radius: self.radius[i],
+            mass: self.mass[i],
+        }
+    }
+
+    /// True when [`World::check`] passes (a dozen length compares).
+    #[inline]
+    pub fn is_consistent(&self) -> bool {
+        let n = self.x.len();
+        [&self.y, &self.vx, &self.vy, &self.omega, &self.fx, &self.fy, &self.torque, &self.radius, &self.mass, &self.inv_mass]
+            .iter()
+            .all(|v| v.len() == n)
+            && self.n_mobile + self.n_cover + self.n_bottom == n
+            && self.cover.as_ref().map_or(0, |c| c.offsets.len()) == self.n_cover
+    }
+
+    /// The layout a world must have to be stepped (a world read from a file may not): every
+    /// per-disk array of one length, the kinds' counts adding up to it, one cover offset per
+    /// cover disk. The error says which part is wrong.
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.x.len();
+        let arrays = [
+            ("y", self.y.len()),
+            ("vx", self.vx.len()),
+            ("vy", self.vy.len()),
+            ("omega", self.omega.len()),
+            ("fx", self.fx.len()),
+            ("fy", self.fy.len()),
+            ("torque", self.torque.len()),
+            ("radius", self.radius.len()),
+            ("mass", self.mass.len()),
+            ("inv_mass", self.inv_mass.len()),
+        ];
+        if let Some((name, len)) = arrays.iter().find(|a| a.1 != n) {
+            return Err(format!("world: `{name}` has {len} entries, `x` has {n}; every per-disk array must have one per disk"));
+        }
+        if self.n_mobile + self.n_cover + self.n_bottom != n {
+            return Err(format!(
+                "world: {} mobile + {} cover + {} bottom disks is not the {n} disks of its arrays",
+                self.n_mobile, self.n_cover, self.n_bottom
+            ));
+        }
+        let offsets = self.cover.as_ref().map_or(0, |c| c.offsets.len());
+        if offsets != self.n_cover {
+            return Err(format!("world: the cover has {offsets} disk offsets for {} cover disks", self.n_cover));
+        }
+        Ok(())
+    }
+}
+
+/// What a test or a hand-rolled integrator may do to a grain (a mobile disk: cover disks move
+/// with the cover, bottom disks are frozen). A world inside an [`crate::Engine`] is only changed
+/// by the engine.
+impl World {
+    /// Move grain i to (x, y) (cm); x is brought into [0, length).
+    pub fn move_grain(&mut self, i: usize, x: f64, y: f64) {
+        assert!(i < self.n_mobile, "disk {i} is not a grain");
+        self.x[i] = x.rem_euclid(self.length);
+        self.y[i] = y;
+    }
+
+    /// Set grain i's velocity (cm/s) and angular velocity (rad/s).
+    pub fn set_grain_velocity(&mut self, i: usize, vx: f64, vy: f64, omega: f64) {
+        assert!(i < self.n_mobile, "disk {i} is not a grain");
+        self.vx[i] = vx;
+        self.vy[i] = vy;
+        self.omega[i] = omega;
+    }
 }
 
 impl World {
@@ -170,7 +308,7 @@ impl World {
 
     /// Put the cover disks where the cover body is, with its velocity.
     #[inline]
-    pub fn place_cover_disks(&mut self) {
+    pub(crate) fn place_cover_disks(&mut self) {
         let Some(c) = &self.cover else { return };
         let len = self.length;
         // The body's x is unwrapped: bring it into [0, L) once, then each disk needs one compare.

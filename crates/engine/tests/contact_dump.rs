@@ -21,8 +21,8 @@ fn per_disk(w: &World, pairs: &[PairForce]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         fy[p.i] += p.fy;
         fx[p.j] -= p.fx;
         fy[p.j] -= p.fy;
-        tq[p.i] -= w.radius[p.i] * p.f_tangential;
-        tq[p.j] -= w.radius[p.j] * p.f_tangential;
+        tq[p.i] -= w.radius()[p.i] * p.f_tangential;
+        tq[p.j] -= w.radius()[p.j] * p.f_tangential;
     }
     (fx, fy, tq)
 }
@@ -30,22 +30,22 @@ fn per_disk(w: &World, pairs: &[PairForce]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
 /// The reported pairs, summed per disk, equal the contact forces and torques the engine applied
 /// (its force arrays minus gravity on mobile disks), to rounding of the summation order.
 fn assert_sums_match(applied: &Engine, pairs: &[PairForce], what: &str) {
-    let w = &applied.world;
+    let w = &applied.world();
     let (fx, fy, tq) = per_disk(w, pairs);
     let scale = pairs.iter().map(|p| p.fx.abs() + p.fy.abs()).fold(0.0, f64::max);
     assert!(scale > 0.0, "{what}: no force to compare");
     for k in 0..w.len() {
-        let weight = if k < w.n_mobile { w.mass[k] * G } else { 0.0 };
-        let (ax, ay) = (w.fx[k], w.fy[k] + weight);
+        let weight = if k < w.n_mobile() { w.mass()[k] * G } else { 0.0 };
+        let (ax, ay) = (w.fx()[k], w.fy()[k] + weight);
         assert!((fx[k] - ax).abs() <= 1e-12 * scale, "{what}: disk {k} fx {} vs applied {ax}", fx[k]);
         assert!((fy[k] - ay).abs() <= 1e-12 * scale, "{what}: disk {k} fy {} vs applied {ay}", fy[k]);
-        let t_scale = scale * w.radius[k];
-        assert!((tq[k] - w.torque[k]).abs() <= 1e-12 * t_scale, "{what}: disk {k} torque {} vs {}", tq[k], w.torque[k]);
+        let t_scale = scale * w.radius()[k];
+        assert!((tq[k] - w.torque()[k]).abs() <= 1e-12 * t_scale, "{what}: disk {k} torque {} vs {}", tq[k], w.torque()[k]);
     }
     // Newton's third law on what the engine applied: the contact forces cancel over all disks.
     let total: (f64, f64) = (0..w.len()).fold((0.0, 0.0), |(a, b), k| {
-        let weight = if k < w.n_mobile { w.mass[k] * G } else { 0.0 };
-        (a + w.fx[k], b + w.fy[k] + weight)
+        let weight = if k < w.n_mobile() { w.mass()[k] * G } else { 0.0 };
+        (a + w.fx()[k], b + w.fy()[k] + weight)
     });
     assert!(total.0.abs() + total.1.abs() <= 1e-10 * scale, "{what}: applied contact forces sum to {total:?}");
 }
@@ -64,18 +64,18 @@ fn reported_pair_forces_sum_per_disk_to_the_applied_contact_forces() {
     let coh = PaperCohesion { k: 300.0, range_fraction: 0.1 };
     let m = model(anchor_hooke(), Coulomb { mu: MU }, coh, Spin, Weight { g: G }, still());
     let e = loaded_heap(&m);
-    let before = e.neighbors.clone();
+    let before = e.neighbors().clone();
 
     // As the step does it (spring advanced by dt): the same forces as a real force evaluation.
-    let stepped = pair_forces(&e.world, &e.neighbors, &m, e.dt);
-    assert_eq!(e.neighbors, before, "reporting must not change the history");
+    let stepped = pair_forces(&e.world(), &e.neighbors(), &m, e.dt());
+    assert_eq!(e.neighbors(), before, "reporting must not change the history");
     let mut applied = e.clone();
     applied.evaluate_forces(&m).unwrap();
     assert_sums_match(&applied, &stepped, "spring advanced by dt");
 
     // The dump's instant (no spring increment): what an evaluation with dt = 0 applies.
     let now = e.contact_forces(&m).unwrap();
-    assert_eq!(e.neighbors, before, "reporting must not change the history");
+    assert_eq!(e.neighbors(), before, "reporting must not change the history");
     let mut applied0 = e.clone();
     applied0.dt = 0.0;
     applied0.evaluate_forces(&m).unwrap();
@@ -111,10 +111,10 @@ fn a_stale_neighbour_list_is_rebuilt_on_a_copy_and_pairs_out_of_reach_are_not_re
     let (disks, len) = gas(120, 5, 0.5);
     // Never stepped: the list was never built.
     let e = Engine::new(World::new(len, &disks, 1.0), 2e-5, 0.2 * D, 0.0);
-    assert!(e.neighbors.is_empty());
+    assert!(e.neighbors().is_empty());
     let pairs = e.contact_forces(&m).unwrap();
-    assert!(e.neighbors.is_empty(), "the engine's own list is left alone");
-    let touching = e.world.touching_pairs();
+    assert!(e.neighbors().is_empty(), "the engine's own list is left alone");
+    let touching = e.world().touching_pairs();
     assert_eq!(pairs.len(), touching.len());
     assert!(pairs.iter().zip(&touching).all(|(p, t)| (p.i, p.j) == (t.0, t.1) && p.touching));
 }

@@ -90,14 +90,14 @@ fn generate(seed: u64, history: bool) -> Config {
     let mut pairs = Vec::new();
     if history {
         let w = World::new(len, &disks, COVER_MASS);
-        for i in 0..w.n_mobile {
+        for i in 0..w.n_mobile() {
             for j in i + 1..w.len() {
-                let dx = w.wrap_dx(w.x[i] - w.x[j]);
-                let dy = w.y[i] - w.y[j];
+                let dx = w.wrap_dx(w.x()[i] - w.x()[j]);
+                let dy = w.y()[i] - w.y()[j];
                 let r = dx.hypot(dy);
-                if r - w.radius[i] - w.radius[j] < 0.05 * D {
+                if r - w.radius()[i] - w.radius()[j] < 0.05 * D {
                     let s = round(rng.gen_range(-2e-4..2e-4));
-                    pairs.push((i as u32, j as u32, round(-dy / r * s), round(dx / r * s), j < w.n_mobile));
+                    pairs.push((i as u32, j as u32, round(-dy / r * s), round(dx / r * s), j < w.n_mobile()));
                 }
             }
         }
@@ -116,12 +116,7 @@ type Blocks = BTreeMap<String, Vec<Vec<f64>>>;
 
 fn engine_for(cfg: &Config) -> Engine {
     let mut e = Engine::new(World::new(cfg.length, &cfg.disks, COVER_MASS), DT, 0.2 * D, 0.1 * D);
-    let nl = &mut e.neighbors;
-    nl.pi = cfg.history.iter().map(|h| h.0).collect();
-    nl.pj = cfg.history.iter().map(|h| h.1).collect();
-    nl.shear_x = cfg.history.iter().map(|h| h.2).collect();
-    nl.shear_y = cfg.history.iter().map(|h| h.3).collect();
-    nl.bonded = cfg.history.iter().map(|h| h.4).collect();
+    e.restore_history(&cfg.history);
     e
 }
 
@@ -133,16 +128,19 @@ fn energies<L: ContactLaw, F: Friction, C: Cohesion, R, G: Gravity, D>(e: &Engin
 
 fn forces<Ro: Rotation>(w: &World) -> Vec<Vec<f64>> {
     (0..w.len())
-        .map(|i| if Ro::ON { vec![i as f64, w.fx[i], w.fy[i], w.torque[i]] } else { vec![i as f64, w.fx[i], w.fy[i]] })
+        .map(|i| if Ro::ON { vec![i as f64, w.fx()[i], w.fy()[i], w.torque()[i]] } else { vec![i as f64, w.fx()[i], w.fy()[i]] })
         .collect()
 }
 
 /// Pairs with a spring or a bond: i j s_x s_y bonded.
 fn history(e: &Engine) -> Vec<Vec<f64>> {
-    let nl = &e.neighbors;
+    let nl = &e.neighbors();
     (0..nl.len())
-        .filter(|&k| nl.shear_x[k] != 0.0 || nl.shear_y[k] != 0.0 || nl.bonded[k])
-        .map(|k| vec![nl.pi[k] as f64, nl.pj[k] as f64, nl.shear_x[k], nl.shear_y[k], nl.bonded[k] as u8 as f64])
+        .filter(|&k| nl.spring(k) != (0.0, 0.0) || nl.is_bonded(k))
+        .map(|k| {
+            let ((i, j), (sx, sy)) = (nl.pair(k), nl.spring(k));
+            vec![i as f64, j as f64, sx, sy, nl.is_bonded(k) as u8 as f64]
+        })
         .collect()
 }
 
@@ -165,15 +163,15 @@ fn replay<L: ContactLaw, F: Friction, C: Cohesion, Ro: Rotation>(
     }
     e.evaluate_forces(&m).unwrap();
     let mut b = Blocks::new();
-    b.insert(format!("{name}/init_forces"), forces::<Ro>(&e.world));
+    b.insert(format!("{name}/init_forces"), forces::<Ro>(&e.world()));
     if F::ON || C::ON {
         b.insert(format!("{name}/init_history"), history(&e));
     }
     b.insert(format!("{name}/init_energy"), vec![energies(&e, &m)]);
     if full {
         e.run(&m, RUN_STEPS, u64::MAX, &mut NullSink).unwrap();
-        let w = &e.world;
-        let state = (0..w.n_mobile + w.n_cover).map(|i| vec![i as f64, w.x[i], w.y[i], w.vx[i], w.vy[i], w.omega[i]]);
+        let w = &e.world();
+        let state = (0..w.n_mobile() + w.n_cover()).map(|i| vec![i as f64, w.x()[i], w.y()[i], w.vx()[i], w.vy()[i], w.omega()[i]]);
         b.insert(format!("{name}/run_state"), state.collect());
         b.insert(format!("{name}/run_forces"), forces::<Ro>(w));
         b.insert(format!("{name}/run_history"), history(&e));

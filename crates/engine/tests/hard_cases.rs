@@ -54,12 +54,12 @@ fn hard_case_1_cover_stiffness_from_1e_minus_3_to_1e9_and_infinite() {
 
 /// Every disk still inside the cell: x in [0, L), grains between the bottom and the cover.
 fn assert_contained(e: &Engine, what: &str) {
-    let w = &e.world;
-    let floor = (w.n_mobile + w.n_cover..w.len()).map(|i| w.y[i]).fold(f64::INFINITY, f64::min);
-    let roof = (w.n_mobile..w.n_mobile + w.n_cover).map(|i| w.y[i]).fold(f64::NEG_INFINITY, f64::max);
-    for i in 0..w.n_mobile {
-        assert!(w.x[i] >= 0.0 && w.x[i] < w.length, "{what}: disk {i} at x = {}", w.x[i]);
-        assert!(w.y[i] > floor && w.y[i] < roof, "{what}: disk {i} at y = {} outside ({floor}, {roof})", w.y[i]);
+    let w = &e.world();
+    let floor = (w.n_mobile() + w.n_cover()..w.len()).map(|i| w.y()[i]).fold(f64::INFINITY, f64::min);
+    let roof = (w.n_mobile()..w.n_mobile() + w.n_cover()).map(|i| w.y()[i]).fold(f64::NEG_INFINITY, f64::max);
+    for i in 0..w.n_mobile() {
+        assert!(w.x()[i] >= 0.0 && w.x()[i] < w.length(), "{what}: disk {i} at x = {}", w.x()[i]);
+        assert!(w.y()[i] > floor && w.y()[i] < roof, "{what}: disk {i} at y = {} outside ({floor}, {roof})", w.y()[i]);
     }
 }
 
@@ -80,20 +80,20 @@ fn hard_case_2_shear_rates_up_to_1000_d_per_s() {
         let plan = Plan::new(&scene, None).unwrap();
         let packing = prepare(&plan).unwrap();
         let mut e = slipmap_engine::engine_from_packing(&plan, &packing).unwrap();
-        let n0 = e.world.len();
+        let n0 = e.world().len();
         let out = slipmap_engine::shear_engine(&plan, &mut e, &mut NullSink).unwrap_or_else(|err| panic!("{rate} d/s: {err}"));
-        assert_eq!(e.world.len(), n0);
+        assert_eq!(e.world().len(), n0);
         assert_contained(&e, &format!("{rate} d/s"));
         assert!(out.neighbor_builds > 0, "{rate} d/s must rebuild the list");
-        let mut fresh = NeighborList::new(e.neighbors.skin, e.neighbors.extra);
-        fresh.rebuild(&e.world).unwrap();
-        let listed = e.neighbors.pairs();
+        let mut fresh = NeighborList::new(e.neighbors().skin(), e.neighbors().bond_range());
+        fresh.rebuild(&e.world()).unwrap();
+        let listed = e.neighbors().pairs();
         // Every pair within contact distance now is in the list in use.
-        for (i, j) in fresh.brute_force_pairs(&e.world) {
-            let w = &e.world;
-            let dx = w.wrap_dx(w.x[i as usize] - w.x[j as usize]);
-            let dy = w.y[i as usize] - w.y[j as usize];
-            if (dx * dx + dy * dy).sqrt() < w.radius[i as usize] + w.radius[j as usize] {
+        for (i, j) in fresh.brute_force_pairs(&e.world()) {
+            let w = &e.world();
+            let dx = w.wrap_dx(w.x()[i as usize] - w.x()[j as usize]);
+            let dy = w.y()[i as usize] - w.y()[j as usize];
+            if (dx * dx + dy * dy).sqrt() < w.radius()[i as usize] + w.radius()[j as usize] {
                 assert!(listed.binary_search(&(i, j)).is_ok(), "{rate} d/s: touching pair ({i}, {j}) missing");
             }
         }
@@ -123,7 +123,7 @@ fn hard_case_3_no_damping_no_friction_energy_is_bounded_over_1e6_steps() {
         e.run(&m, 1000, u64::MAX, &mut NullSink).unwrap();
         energies.push(e.energy(&m));
     }
-    assert_eq!(e.step, 1_000_001);
+    assert_eq!(e.step_number(), 1_000_001);
     // Verlet's shadow energy: the error oscillates at O(dt²) and does not grow.
     let worst = energies.iter().map(|en| (en / e0 - 1.0).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-5, "largest relative energy error {worst:e} over 1e6 steps");
@@ -146,7 +146,7 @@ fn hard_case_4_cohesive_bonds_without_drive_never_raise_the_energy() {
     let start = e.energy(&m);
     // Verlet's energy error in a contact is of order (ω₀ dt)² = (π/50)² of the contact's energy,
     // bounded by the kinetic energy that made it: the tolerance for "never grows".
-    let kinetic = e.world.kinetic_energy();
+    let kinetic = e.world().kinetic_energy();
     let tolerance = (std::f64::consts::PI / 50.0).powi(2) * kinetic;
     let mut lowest = start;
     let (mut formed, mut broken) = (0usize, 0usize);
@@ -156,8 +156,8 @@ fn hard_case_4_cohesive_bonds_without_drive_never_raise_the_energy() {
         let en = e.energy(&m);
         assert!(en <= lowest + tolerance, "energy rose from {lowest} to {en} (tolerance {tolerance:e})");
         lowest = lowest.min(en);
-        let nl = &e.neighbors;
-        let now: Vec<(u32, u32)> = (0..nl.len()).filter(|&k| nl.bonded[k]).map(|k| (nl.pi[k], nl.pj[k])).collect();
+        let nl = &e.neighbors();
+        let now: Vec<(u32, u32)> = (0..nl.len()).filter(|&k| nl.is_bonded(k)).map(|k| nl.pair(k)).map(|(i, j)| (i as u32, j as u32)).collect();
         formed += now.iter().filter(|p| before.binary_search(p).is_err()).count();
         broken += before.iter().filter(|p| now.binary_search(p).is_err()).count();
         before = now;
@@ -175,11 +175,11 @@ fn pressed_pair(dt: f64, overlap: f64) -> Result<f64, RunError> {
     let mut e = Engine::new(World::new(1.0, &pair, 1.0), dt, 0.2 * D, 0.0);
     let m = model(law, Coulomb { mu: 0.5 }, NoCohesion, Spin, NoGravity, still());
     e.run(&m, 2000, u64::MAX, &mut NullSink)?;
-    let w = &e.world;
-    if !w.x.iter().chain(&w.vx).all(|v| v.is_finite()) {
-        return Err(RunError::NonFinite { step: e.step, time_s: e.time(), disk: 0, x: w.x[0], y: w.y[0] });
+    let w = &e.world();
+    if !w.x().iter().chain(&w.vx()).all(|v| v.is_finite()) {
+        return Err(RunError::NonFinite { step: e.step_number(), time_s: e.time(), disk: 0, x: w.x()[0], y: w.y()[0] });
     }
-    Ok(e.max_overlap)
+    Ok(e.max_overlap())
 }
 
 #[test]
@@ -252,8 +252,8 @@ fn blade_contact(shift: f64, len: f64) -> Vec<(f64, f64, f64)> {
     let mut out = Vec::new();
     for _ in 0..200 {
         e.run(&m, 1, u64::MAX, &mut NullSink).unwrap();
-        let c = e.world.cover.as_ref().unwrap();
-        out.push((e.world.fx[0], e.world.fy[0], c.fx_grains));
+        let c = e.world().cover().unwrap();
+        out.push((e.world().fx()[0], e.world().fy()[0], c.fx_grains));
     }
     out
 }
@@ -291,17 +291,17 @@ fn hard_case_8_ten_million_steps_keep_an_exact_clock_and_every_disk() {
     let dt = 9.7073339814023e-05;
     let v = 2.0 * D;
     let mut e = Engine::new(World::new(40.0 * D, &all, mc), dt, 0.2 * D, 0.0);
-    let x0 = e.world.cover.as_ref().unwrap().x;
+    let x0 = e.world().cover().unwrap().x;
     let m = model(anchor_hooke(), Frictionless, NoCohesion, NoSpin, NoGravity, ConstantVelocity(v));
     let steps = 10_000_000;
     e.run(&m, steps, u64::MAX, &mut NullSink).unwrap();
-    assert_eq!(e.step, steps);
+    assert_eq!(e.step_number(), steps);
     assert_eq!(e.time(), steps as f64 * dt);
-    let c = e.world.cover.as_ref().unwrap();
+    let c = e.world().cover().unwrap();
     let expect = x0 + v * steps as f64 * dt;
     assert!((c.x - expect).abs() < 1e-12 * expect.abs(), "x = {} vs {expect}", c.x);
     assert_eq!(c.mass, mc);
-    assert_eq!((e.world.n_mobile, e.world.n_cover, e.world.len()), (5, 40, 45));
+    assert_eq!((e.world().n_mobile(), e.world().n_cover(), e.world().len()), (5, 40, 45));
 }
 
 /// A random scene: `n` grains in a periodic box without walls, jittered on a loose lattice.
@@ -347,14 +347,14 @@ proptest! {
         let coh = PaperCohesion { k: 300.0, range_fraction: 0.1 };
         let mut e = Engine::new(World::new(len, &disks, 1.0), 9.7e-5, 0.2 * D, 0.1 * D);
         let m = model(law, Coulomb { mu }, coh, Spin, NoGravity, still());
-        let p0 = e.world.momentum();
+        let p0 = e.world().momentum();
         let scale: f64 = disks.iter().map(|d| d.mass * (d.vx.abs() + d.vy.abs())).sum();
         e.run(&m, 2000, u64::MAX, &mut NullSink).unwrap();
-        let w = &e.world;
-        prop_assert!(w.x.iter().chain(&w.y).chain(&w.vx).chain(&w.vy).chain(&w.omega).all(|v| v.is_finite()));
+        let w = &e.world();
+        prop_assert!(w.x().iter().chain(&w.y()).chain(&w.vx()).chain(&w.vy()).chain(&w.omega()).all(|v| v.is_finite()));
         let p1 = w.momentum();
         prop_assert!((p1.0 - p0.0).abs() + (p1.1 - p0.1).abs() < 1e-12 * scale, "{:?} -> {:?}", p0, p1);
-        let mut nl = NeighborList::new(e.neighbors.skin, e.neighbors.extra);
+        let mut nl = NeighborList::new(e.neighbors().skin(), e.neighbors().bond_range());
         nl.rebuild(w).unwrap();
         prop_assert_eq!(nl.pairs(), nl.brute_force_pairs(w));
     }

@@ -27,15 +27,15 @@ fn impact<L: ContactLaw>(law: L, disks: &[Disk], normal: (f64, f64), steps: u64,
     let mut e = Engine::new(World::new(1.0, disks, 1.0), dt, 0.2 * D, 0.0);
     let m = model(law, Coulomb { mu: 0.5 }, NoCohesion, Spin, NoGravity, still());
     let gap = |e: &Engine| {
-        let w = &e.world;
-        let dx = w.x[0] - w.x[1];
-        let dy = w.y[0] - w.y[1];
+        let w = &e.world();
+        let dx = w.x()[0] - w.x()[1];
+        let dy = w.y()[0] - w.y()[1];
         (dx * dx + dy * dy).sqrt() - 2.0 * R
     };
     let vrel = |e: &Engine| {
-        let w = &e.world;
-        let vb = if w.n_mobile > 1 { (w.vx[1], w.vy[1]) } else { (0.0, 0.0) };
-        (w.vx[0] - vb.0) * normal.0 + (w.vy[0] - vb.1) * normal.1
+        let w = &e.world();
+        let vb = if w.n_mobile() > 1 { (w.vx()[1], w.vy()[1]) } else { (0.0, 0.0) };
+        (w.vx()[0] - vb.0) * normal.0 + (w.vy()[0] - vb.1) * normal.1
     };
     let v_in = vrel(&e);
     let (mut t_in, mut t_out) = (None, None);
@@ -110,14 +110,14 @@ fn resting_column_overlaps_carry_the_load_above() {
     let mut e = Engine::new(World::new(1.0, &disks, 1.0), 9.7e-5, 0.2 * D, 0.0);
     let m = model(law, Frictionless, NoCohesion, NoSpin, Weight { g }, still());
     e.run(&m, 100_000, u64::MAX, &mut NullSink).unwrap();
-    let w = &e.world;
+    let w = &e.world();
     // Mobile disks are indices 0..n bottom-up; the bottom disk is index n.
-    let mut below = w.y[n];
+    let mut below = w.y()[n];
     for k in 0..n {
-        let overlap = D - (w.y[k] - below);
+        let overlap = D - (w.y()[k] - below);
         let load = (n - k) as f64 * M * g;
         assert!((law.kn * overlap / load - 1.0).abs() < 1e-6, "contact {k}: k_n δ = {} vs load {load}", law.kn * overlap);
-        below = w.y[k];
+        below = w.y()[k];
     }
 }
 
@@ -134,7 +134,7 @@ fn undamped_frictionless_energy_does_not_drift() {
         e.run(&m, 100, u64::MAX, &mut NullSink).unwrap();
         energies.push(e.energy(&m));
     }
-    assert_eq!(e.step, 100_000);
+    assert_eq!(e.step_number(), 100_000);
     let w = energies.len() / 10;
     let mean = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
     let e0 = mean(&energies[..w]);
@@ -176,14 +176,14 @@ fn cover_alone_on_its_spring_oscillates_at_its_period() {
     let period = 2.0 * std::f64::consts::PI * (mc / kc).sqrt();
     let dt = period / 200.0;
     let mut e = Engine::new(World::new(40.0 * D, &cover, mc), dt, 0.2 * D, 0.0);
-    e.world.cover.as_mut().unwrap().x0 += 0.01; // the tether 0.01 cm ahead: released from rest
+    e.move_tether(0.01); // the tether 0.01 cm ahead: released from rest
     let m = model(anchor_hooke(), Frictionless, NoCohesion, NoSpin, NoGravity, SpringDrive { kc, profile: Profile { v: 0.0, ramp: 0.0 } });
-    let x0 = e.world.cover.as_ref().unwrap().x0;
+    let x0 = e.world().cover().unwrap().x0;
     let mut crossings = Vec::new();
-    let mut prev = e.world.cover.as_ref().unwrap().x - x0;
+    let mut prev = e.world().cover().unwrap().x - x0;
     for k in 1..=(20.0 * period / dt) as u64 {
         e.run(&m, 1, u64::MAX, &mut NullSink).unwrap();
-        let u = e.world.cover.as_ref().unwrap().x - x0;
+        let u = e.world().cover().unwrap().x - x0;
         if prev < 0.0 && u >= 0.0 {
             crossings.push(k as f64 * dt - dt * u / (u - prev));
         }
@@ -212,10 +212,10 @@ fn momentum_is_conserved<L: ContactLaw, F: Friction, C: Cohesion, Ro: Rotation>(
         .collect();
     let mut e = Engine::new(World::new(len, &disks, 1.0), 9.7e-5, 0.2 * D, 0.1 * D);
     let m = model(law, f, c, r, NoGravity, still());
-    let p0 = e.world.momentum();
-    let scale: f64 = (0..e.world.n_mobile).map(|i| M * (e.world.vx[i].abs() + e.world.vy[i].abs())).sum();
+    let p0 = e.world().momentum();
+    let scale: f64 = (0..e.world().n_mobile()).map(|i| M * (e.world().vx()[i].abs() + e.world().vy()[i].abs())).sum();
     e.run(&m, 20_000, u64::MAX, &mut NullSink).unwrap();
-    let p1 = e.world.momentum();
+    let p1 = e.world().momentum();
     assert!(((p1.0 - p0.0).abs() + (p1.1 - p0.1).abs()) < 1e-12 * scale, "momentum {p0:?} -> {p1:?}");
 }
 
@@ -240,9 +240,9 @@ fn sliding_pair(x_centre: f64, len: f64, skin: f64) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
     for _ in 0..60 {
         e.run(&m, 1, u64::MAX, &mut NullSink).unwrap();
-        let nl = &e.neighbors;
-        let sy = if nl.is_empty() { 0.0 } else { nl.shear_y[0] };
-        out.push((sy, e.world.fy[0]));
+        let nl = &e.neighbors();
+        let sy = if nl.is_empty() { 0.0 } else { nl.spring(0).1 };
+        out.push((sy, e.world().fy()[0]));
     }
     out
 }
@@ -301,14 +301,14 @@ fn cohesive_bonds_forming_and_breaking_never_raise_the_energy() {
     let mut last = e.energy(&m);
     let start = last;
     let mut breaks = 0;
-    let mut bonded_before = e.neighbors.bonded.iter().filter(|b| **b).count();
+    let mut bonded_before = e.neighbors().bonds();
     for _ in 0..3000 {
         e.run(&m, 10, u64::MAX, &mut NullSink).unwrap();
         let en = e.energy(&m);
         // Verlet's bounded energy error is ~1e-4 of the contact energy; allow that, no more.
         assert!(en <= last + 2e-4 * start.abs(), "energy rose from {last} to {en}");
         last = last.min(en);
-        let bonded = e.neighbors.bonded.iter().filter(|b| **b).count();
+        let bonded = e.neighbors().bonds();
         breaks += bonded_before.saturating_sub(bonded);
         bonded_before = bonded;
     }
@@ -324,13 +324,13 @@ fn constant_velocity_cover_has_no_clock_drift() {
     let dt = 9.7073339814023e-05;
     let v = 2.0 * D;
     let mut e = Engine::new(World::new(40.0 * D, &cover, mc), dt, 0.2 * D, 0.0);
-    let x0 = e.world.cover.as_ref().unwrap().x;
+    let x0 = e.world().cover().unwrap().x;
     let m = model(anchor_hooke(), Frictionless, NoCohesion, NoSpin, NoGravity, ConstantVelocity { profile: Profile { v, ramp: 0.0 } });
     let steps = 1_000_000;
     e.run(&m, steps, u64::MAX, &mut NullSink).unwrap();
-    assert_eq!(e.step, steps);
+    assert_eq!(e.step_number(), steps);
     assert_eq!(e.time(), steps as f64 * dt);
-    let x = e.world.cover.as_ref().unwrap().x;
+    let x = e.world().cover().unwrap().x;
     assert!((x - (x0 + v * steps as f64 * dt)).abs() < 1e-12, "x = {x}");
 }
 
@@ -432,11 +432,11 @@ fn every_instruction_set_gives_the_same_bytes() {
             return None;
         }
         e.run(&m, 4000, u64::MAX, &mut NullSink).unwrap();
-        Some(e.world)
+        Some(e.world())
     };
     let base = run(Isa::Baseline).unwrap();
     let bits = |w: &World| -> Vec<u64> {
-        [&w.x, &w.y, &w.vx, &w.vy, &w.omega, &w.fx, &w.fy, &w.torque].iter().flat_map(|v| v.iter().map(|f| f.to_bits())).collect()
+        [&w.x(), &w.y(), &w.vx(), &w.vy(), &w.omega(), &w.fx(), &w.fy(), &w.torque()].iter().flat_map(|v| v.iter().map(|f| f.to_bits())).collect()
     };
     let mut compared = 0;
     for isa in [Isa::Avx2, Isa::Avx512] {
@@ -483,21 +483,23 @@ impl<L: ContactLaw, F: Friction, C: Cohesion, Ro: Rotation> Bench<L, F, C, Ro> {
     /// One step with an external force `ext` on disk 0; `held` disks do not move.
     fn step(&mut self, ext: (f64, f64), held: usize) {
         let h = 0.5 * self.dt;
-        let n = self.w.n_mobile - held;
+        let n = self.w.n_mobile() - held;
         let kick = |w: &mut World, ext: (f64, f64)| {
             for i in 0..n {
                 let (ex, ey) = if i == 0 { ext } else { (0.0, 0.0) };
-                w.vx[i] += (w.fx[i] + ex) * w.inv_mass[i] * h;
-                w.vy[i] += (w.fy[i] + ey) * w.inv_mass[i] * h;
+                let mut omega = w.omega()[i];
                 if Ro::ON {
-                    w.omega[i] += w.torque[i] / (0.5 * w.mass[i] * w.radius[i] * w.radius[i]) * h;
+                    omega += w.torque()[i] / (0.5 * w.mass()[i] * w.radius()[i] * w.radius()[i]) * h;
                 }
+                let vx = w.vx()[i] + (w.fx()[i] + ex) * w.inv_mass()[i] * h;
+                let vy = w.vy()[i] + (w.fy()[i] + ey) * w.inv_mass()[i] * h;
+                w.set_grain_velocity(i, vx, vy, omega);
             }
         };
         kick(&mut self.w, ext);
         for i in 0..n {
-            self.w.x[i] = (self.w.x[i] + self.w.vx[i] * self.dt).rem_euclid(self.w.length);
-            self.w.y[i] += self.w.vy[i] * self.dt;
+            let w = &mut self.w;
+            w.move_grain(i, w.x()[i] + w.vx()[i] * self.dt, w.y()[i] + w.vy()[i] * self.dt);
         }
         self.forces();
         kick(&mut self.w, ext);
@@ -534,7 +536,7 @@ fn cohesion_friction_cap() {
             let ramp = (k as f64 * b.dt / 0.3).min(1.0);
             b.step((0.0, -fraction * cap * ramp), 1);
         }
-        ((b.w.y[0] - 0.5).abs() / D, b.nl.bonded.iter().any(|&x| x))
+        ((b.w.y()[0] - 0.5).abs() / D, b.nl.bonds() > 0)
     };
     let ((held, bonded), (slid, _)) = (slide(0.9), slide(1.1));
     assert!(bonded, "the held pair stays bonded");
@@ -551,39 +553,45 @@ fn cohesion_friction_cap() {
     for _ in 0..6000 {
         // The kernel's inputs for each pair, the step's first half-kick and drift done by hand.
         let h = 0.5 * b.dt;
-        let n = b.w.n_mobile;
+        let n = b.w.n_mobile();
+        let kick = |w: &mut World| {
+            for i in 0..n {
+                let vx = w.vx()[i] + w.fx()[i] * w.inv_mass()[i] * h;
+                let vy = w.vy()[i] + w.fy()[i] * w.inv_mass()[i] * h;
+                let omega = w.omega()[i] + w.torque()[i] / (0.5 * M * R * R) * h;
+                w.set_grain_velocity(i, vx, vy, omega);
+            }
+        };
+        kick(&mut b.w);
         for i in 0..n {
-            b.w.vx[i] += b.w.fx[i] * b.w.inv_mass[i] * h;
-            b.w.vy[i] += b.w.fy[i] * b.w.inv_mass[i] * h;
-            b.w.omega[i] += b.w.torque[i] / (0.5 * M * R * R) * h;
-            b.w.x[i] = (b.w.x[i] + b.w.vx[i] * b.dt).rem_euclid(len);
-            b.w.y[i] += b.w.vy[i] * b.dt;
+            let w = &mut b.w;
+            w.move_grain(i, w.x()[i] + w.vx()[i] * b.dt, w.y()[i] + w.vy()[i] * b.dt);
         }
         if b.nl.needs_rebuild(&b.w) {
             b.nl.rebuild(&b.w).unwrap();
         }
-        let before: Vec<(f64, f64)> = b.nl.shear_x.iter().copied().zip(b.nl.shear_y.iter().copied()).collect();
+        let before: Vec<(f64, f64)> = (0..b.nl.len()).map(|k| b.nl.spring(k)).collect();
         slipmap_engine::contact::contacts(&mut b.w, &mut b.nl, &mut b.block, &b.m, b.dt);
         let w = &b.w;
         for k in 0..b.nl.len() {
-            let (i, j) = (b.nl.pi[k] as usize, b.nl.pj[k] as usize);
-            let (dx, dy) = (w.wrap_dx(w.x[i] - w.x[j]), w.y[i] - w.y[j]);
+            let (i, j) = b.nl.pair(k);
+            let (dx, dy) = (w.wrap_dx(w.x()[i] - w.x()[j]), w.y()[i] - w.y()[j]);
             let r = (dx * dx + dy * dy).sqrt();
-            let rsum = w.radius[i] + w.radius[j];
+            let rsum = w.radius()[i] + w.radius()[j];
             if r >= rsum {
                 continue;
             }
             let rinv = 1.0 / r;
             let (nx, ny) = (dx * rinv, dy * rinv);
-            let (dvx, dvy) = (w.vx[i] - w.vx[j], w.vy[i] - w.vy[j]);
+            let (dvx, dvy) = (w.vx()[i] - w.vx()[j], w.vy()[i] - w.vy()[j]);
             let vn = dvx * nx + dvy * ny;
-            let wr = w.radius[i] * w.omega[i] + w.radius[j] * w.omega[j];
+            let wr = w.radius()[i] * w.omega()[i] + w.radius()[j] * w.omega()[j];
             let (vtx, vty) = (dvx - vn * nx + ny * wr, dvy - vn * ny - nx * wr);
             let (mut tx, mut ty) = (before[k].0 + vtx * b.dt, before[k].1 + vty * b.dt);
             let rsht = tx * nx + ty * ny;
             (tx, ty) = (tx - rsht * nx, ty - rsht * ny);
-            let (sx, sy) = (b.nl.shear_x[k], b.nl.shear_y[k]);
-            let meff = b.nl.meff[k];
+            let (sx, sy) = b.nl.spring(k);
+            let meff = b.nl.reduced_mass(k);
             let (kt, ct) = law.tangential(r, rsum, meff);
             let (ftx, fty) = (-(kt * sx + ct * vtx), -(kt * sy + ct * vty));
             let slip = ((tx - sx), (ty - sy));
@@ -595,11 +603,7 @@ fn cohesion_friction_cap() {
                 worst = worst.max(c);
             }
         }
-        for i in 0..n {
-            b.w.vx[i] += b.w.fx[i] * b.w.inv_mass[i] * h;
-            b.w.vy[i] += b.w.fy[i] * b.w.inv_mass[i] * h;
-            b.w.omega[i] += b.w.torque[i] / (0.5 * M * R * R) * h;
-        }
+        kick(&mut b.w);
     }
     assert!(slips > 100, "the run must slide: {slips} sliding contact-steps");
     assert!(worst <= 1e-9, "friction did positive work on the slip: cos(f_t, slip) = {worst}");
@@ -614,9 +618,9 @@ fn limit_damping_keeps_a_separating_overdamped_contact_from_pulling() {
     let pair = |v: f64| [disk(DiskKind::Mobile, 0.5 - 0.0099, 0.5, -v, 0.0), disk(DiskKind::Mobile, 0.5 + 0.0099, 0.5, v, 0.0)];
     let fx0 = |p: &[Disk; 2], limited: bool| -> f64 {
         if limited {
-            Bench::new(p, 1.0, LimitDamping(law), Frictionless, NoCohesion, NoSpin, 1e-4).w.fx[0]
+            Bench::new(p, 1.0, LimitDamping(law), Frictionless, NoCohesion, NoSpin, 1e-4).w.fx()[0]
         } else {
-            Bench::new(p, 1.0, law, Frictionless, NoCohesion, NoSpin, 1e-4).w.fx[0]
+            Bench::new(p, 1.0, law, Frictionless, NoCohesion, NoSpin, 1e-4).w.fx()[0]
         }
     };
     // Separating fast: as written, disk 0 (on the left) is pulled to the right (+x).

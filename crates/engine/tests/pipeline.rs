@@ -26,6 +26,34 @@ fn same_scene_and_seed_give_identical_signal_bytes() {
 }
 
 #[test]
+fn timing_the_stages_changes_no_byte_and_times_every_stage_that_runs() {
+    // Cohesion and a spring drive, with frames watched every 70 steps: the profiled run (stage
+    // timers compiled in) and the plain one (no timer calls) must give the same rows and state.
+    let scene = small(&["drive.kc_g_s2=10.0", "drive.rate_d_s=20.0", "cohesion.enabled=true"]);
+    let plan = Plan::new(&scene, None).unwrap();
+    let packing = prepare(&plan).unwrap();
+    let run = |profile: Option<&mut slipmap_engine::StageTimer>| {
+        let mut engine = slipmap_engine::engine_from_packing(&plan, &packing).unwrap();
+        let mut sink = CsvSink::new(Vec::new());
+        let mut frames = Vec::new();
+        let out = slipmap_engine::shear_observed(&plan, &mut engine, &mut sink, 70, &mut |f| frames.push(f.engine.world().x().to_vec()), profile).unwrap();
+        (sink.into_inner(), frames, out)
+    };
+    let mut timer = slipmap_engine::StageTimer::default();
+    let (plain, plain_frames, plain_out) = run(None);
+    let (timed, timed_frames, timed_out) = run(Some(&mut timer));
+    assert!(plain.len() > 1000);
+    assert_eq!(plain, timed, "profiling changed the signal");
+    assert_eq!(plain_frames, timed_frames, "profiling changed the trajectory");
+    assert_eq!(plain_out, timed_out);
+    assert!(plain_out.neighbor_builds > 0, "the run must rebuild its list, so the rebuild stage is timed");
+    for stage in slipmap_engine::Stage::ALL {
+        assert!(timer.times.get(stage) > 0.0, "{stage:?} was not timed");
+    }
+    assert!(timer.times.get(slipmap_engine::Stage::Contacts) > timer.times.get(slipmap_engine::Stage::ClearForces));
+}
+
+#[test]
 fn a_saved_packing_reused_for_another_drive_gives_the_same_run() {
     let scene = small::<&str>(&[]);
     let plan = Plan::new(&scene, None).unwrap();
@@ -56,14 +84,14 @@ fn packings_settle_without_large_overlaps_for_every_protocol_and_cover() {
         let scene = small(extra);
         let plan = Plan::new(&scene, None).unwrap();
         let p = prepare(&plan).unwrap();
-        let w = &p.world;
+        let w = &p.world();
         let (max, _) = w.overlap_stats();
         assert!(max < 0.05, "{extra:?}: settled max overlap {max} d");
-        let c = w.cover.as_ref().unwrap();
+        let c = w.cover().unwrap();
         // Cover resting on the grains: above every grain, not flying off.
         assert!(c.y > w.top_of_grains() - 0.02 * 10.0, "{extra:?}");
-        assert!(w.vy.iter().take(w.n_mobile).all(|v| v.abs() < 0.5), "{extra:?}: grains still moving fast");
-        assert_eq!(w.n_mobile, 60);
+        assert!(w.vy().iter().take(w.n_mobile()).all(|v| v.abs() < 0.5), "{extra:?}: grains still moving fast");
+        assert_eq!(w.n_mobile(), 60);
     }
 }
 
@@ -81,12 +109,12 @@ fn blade_packing_starts_clear() {
     let p = prepare(&plan).unwrap();
     eprintln!("blades: largest overlap in preparation {} d", p.max_overlap_d);
     assert!(p.max_overlap_d <= 0.05, "largest overlap in preparation {} d", p.max_overlap_d);
-    let w = &p.world;
-    assert_eq!(w.n_mobile, 720);
-    assert_eq!(w.n_bottom, scene.cell.disks_per_row, "the pillars are gone");
+    let w = &p.world();
+    assert_eq!(w.n_mobile(), 720);
+    assert_eq!(w.n_bottom(), scene.cell.disks_per_row, "the pillars are gone");
     // Where figures 3 and 4 start (PHYSICS.md §1, §6): the cover rests on the grains (they
     // carry its weight), its blades buried h = 5 d among them.
-    let c = w.cover.as_ref().unwrap();
+    let c = w.cover().unwrap();
     let weight = scene.cover.mass_g * scene.cell.gravity_cm_s2;
     assert!((c.fy_grains / weight - 1.0).abs() < 0.05, "grains carry {} dyn of the cover's {weight} dyn", c.fy_grains);
     let d = scene.cell.diameter_cm;
@@ -97,10 +125,10 @@ fn blade_packing_starts_clear() {
     // the row's bottom, the blades' strips taken out). Measured: 139 of 180 (77 %); it was 62
     // of 180 (34 %) with the cover standing on its blade tips above the bed.
     let row_bottom = c.y + row_dy - 0.5 * d;
-    let below = (0..w.n_mobile).filter(|&i| w.y[i] <= tip).count();
-    let beside = w.n_mobile - below;
-    let density = below as f64 / (w.length * tip);
-    let space = w.length * (row_bottom - tip) - scene.cover.blade_count as f64 * (row_bottom - tip) * d;
+    let below = (0..w.n_mobile()).filter(|&i| w.y()[i] <= tip).count();
+    let beside = w.n_mobile() - below;
+    let density = below as f64 / (w.length() * tip);
+    let space = w.length() * (row_bottom - tip) - scene.cover.blade_count as f64 * (row_bottom - tip) * d;
     let expected = density * space;
     eprintln!("{beside} grains above the blade tips, {expected:.0} at the bed's density");
     assert!(beside as f64 >= 0.7 * expected, "{beside} grains above the blade tips, {expected:.0} at the bed's density");
@@ -114,10 +142,10 @@ fn blade_packing_starts_clear() {
         if columns.iter().any(|&bx| (bx - o.0).abs() < 1.5 * d) {
             continue;
         }
-        let (xc, bottom) = (w.x[w.n_mobile + k], c.y + o.1 - 0.5 * d);
-        let top = (0..w.n_mobile)
-            .filter(|&i| w.wrap_dx(w.x[i] - xc).abs() < d)
-            .map(|i| w.y[i] + w.radius[i])
+        let (xc, bottom) = (w.x()[w.n_mobile() + k], c.y + o.1 - 0.5 * d);
+        let top = (0..w.n_mobile())
+            .filter(|&i| w.wrap_dx(w.x()[i] - xc).abs() < d)
+            .map(|i| w.y()[i] + w.radius()[i])
             .fold(f64::NEG_INFINITY, f64::max);
         gaps.push((bottom - top) / d);
     }

@@ -13,8 +13,8 @@ use crate::PlotError;
 /// holds a scale bar and the key of the line widths.
 pub fn snapshot_png(path: &Path, w: &World, kn: f64, title: &str) -> Result<(), PlotError> {
     let ymin = -0.02;
-    let ymax = w.y.iter().cloned().fold(0.0, f64::max) + 0.02;
-    let scale = 1600.0 / w.length; // pixels per cm
+    let ymax = w.y().iter().cloned().fold(0.0, f64::max) + 0.02;
+    let scale = 1600.0 / w.length(); // pixels per cm
     let banner = 90;
     let (wpx, hpx) = (1600u32, ((ymax - ymin) * scale).ceil() as u32 + banner);
     {
@@ -29,8 +29,8 @@ pub fn snapshot_png(path: &Path, w: &World, kn: f64, title: &str) -> Result<(), 
                 DiskKind::Cover => RGBColor(90, 130, 220),
                 DiskKind::Bottom => RGBColor(40, 40, 40),
             };
-            let r = (w.radius[i] * scale) as i32;
-            cell.draw(&Circle::new(px(w.x[i], w.y[i]), r, colour.filled()))?;
+            let r = (w.radius()[i] * scale) as i32;
+            cell.draw(&Circle::new(px(w.x()[i], w.y()[i]), r, colour.filled()))?;
         }
         // Force chains: every touching pair, mobile first (as in the engine's pair rule).
         let chains: Vec<(usize, f64, f64, f64)> = w.touching_pairs().into_iter().map(|(i, _, dx, dy, o)| (i, dx, dy, kn * o)).collect();
@@ -38,13 +38,13 @@ pub fn snapshot_png(path: &Path, w: &World, kn: f64, title: &str) -> Result<(), 
         let red = RGBColor(200, 40, 40);
         let width = |f: f64| (1.0 + 9.0 * f / fmax.max(1e-300)) as u32;
         for (i, dx, dy, f) in chains {
-            let a = px(w.x[i], w.y[i]);
-            let b = px(w.x[i] + dx, w.y[i] + dy);
+            let a = px(w.x()[i], w.y()[i]);
+            let b = px(w.x()[i] + dx, w.y()[i] + dy);
             cell.draw(&PathElement::new(vec![a, b], red.stroke_width(width(f))))?;
         }
         head.draw(&Text::new(title.to_string(), (12, 10), ("sans-serif", 20)))?;
         // Scale bar: 1 mm, or 5 d on a cell too short for it.
-        let d = 2.0 * w.radius.iter().cloned().fold(0.0, f64::max);
+        let d = 2.0 * w.radius().iter().cloned().fold(0.0, f64::max);
         let (bar_cm, bar_label) = if 0.1 * scale < 0.4 * wpx as f64 { (0.1, "1 mm".to_string()) } else { (5.0 * d, "5 d".to_string()) };
         let bar_px = (bar_cm * scale) as i32;
         head.draw(&Rectangle::new([(12, 42), (12 + bar_px, 50)], BLACK.filled()))?;

@@ -238,7 +238,7 @@ pub fn run_cell(cell: &Cell, sweep: &str, store: &Store, packings: &Packings, la
     drop(csv);
     let (status, error, sim_time, overlap) = match &outcome {
         Ok(o) => (RunStatus::Ok, None, o.sim_time_s, o.max_overlap_d),
-        Err(e) => (RunStatus::Failed, Some(e.to_string()), engine.step as f64 * pf.dt_s, engine.max_overlap),
+        Err(e) => (RunStatus::Failed, Some(e.to_string()), engine.step_number() as f64 * pf.dt_s, engine.max_overlap()),
     };
     // Classify the stationary part of both forces from the written signal.
     let bytes = fs::read(&csv_tmp).reading(&csv_tmp)?;

@@ -10,7 +10,8 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressState, ProgressStyle};
 use serde::Serialize;
 use slipmap_engine::{
-    engine_from_packing, packing_key, prepare, shear_observed, CsvSink, Flow, Packing, Plan, Sample, Scene, Sink, Tee, ENGINE_VERSION,
+    engine_from_packing, packing_key, prepare, shear_observed, CsvSink, Flow, Frame, Packing, Plan, Sample, Scene, Sink, Stage, StageTimer,
+    StageTimes, Tee, ENGINE_VERSION,
 };
 
 use crate::scene_args::SceneArgs;
@@ -44,6 +45,11 @@ pub struct RunArgs {
     /// Write DIR/snapshot.png: the cell at the end of the run with its force chains.
     #[arg(long)]
     pub snapshot: bool,
+    /// Time the shear's stages (half kick, drift, neighbour rebuild, clearing forces, contacts,
+    /// walls and body forces, cover and drive, output) and write them as `stages` in run.json:
+    /// seconds per stage, their total, and ns per disk-step. The signal is the same, to the byte.
+    #[arg(long)]
+    pub profile: bool,
 }
 
 /// A plan estimated above this (s on one core) is run, but with a warning naming its cost.
@@ -95,6 +101,25 @@ struct RunRecord<'a> {
     neighbor_builds: u64,
     max_overlap_prepare_d: f64,
     max_overlap_shear_d: f64,
+    /// With --profile: where the shear's time went.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stages: Option<StageProfile>,
+}
+
+/// Seconds per stage of the shear (`--profile`), their total (s) and the cost per disk-step (ns).
+#[derive(Serialize)]
+struct StageProfile {
+    #[serde(flatten)]
+    seconds: StageTimes,
+    total_s: f64,
+    ns_per_disk_step: f64,
+}
+
+impl StageProfile {
+    fn new(seconds: StageTimes, steps: u64, disks: usize) -> StageProfile {
+        let total_s = seconds.total();
+        StageProfile { seconds, total_s, ns_per_disk_step: total_s * 1e9 / (steps as f64 * disks as f64).max(1.0) }
+    }
 }
 
 pub fn run(a: RunArgs) -> Result<(), Failure> {
@@ -145,7 +170,8 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     let mut frames = a.dump_every.map(|_| create("frames.xyz")).transpose()?;
     let mut contacts = if a.dump_contacts { Some(create("contacts.dump")?) } else { None };
     let (mut frame_error, mut contact_error) = (None, None);
-    let mut observer = |e: &slipmap_engine::Engine| {
+    let mut observer = |frame: &Frame<'_>| {
+        let e = frame.engine;
         if let Some(f) = frames.as_mut() {
             if let Err(err) = crate::frames::write_xyz_frame(f, e) {
                 frame_error.get_or_insert(err);
@@ -153,7 +179,8 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
         }
         if let Some(f) = contacts.as_mut() {
             // The engine's own pair kernel reports the forces (no force law here).
-            let written = slipmap_engine::contact_forces(&plan, e)
+            let written = frame
+                .contact_forces()
                 .map_err(std::io::Error::other)
                 .and_then(|pairs| crate::frames::write_contact_frame(f, e, &pairs));
             if let Err(err) = written {
@@ -161,6 +188,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
             }
         }
     };
+    let mut timer = a.profile.then(StageTimer::default);
     let t1 = Instant::now();
     let result = shear_observed(
         &plan,
@@ -168,6 +196,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
         &mut Tee(&mut csv, &mut progress),
         a.dump_every.unwrap_or(0),
         &mut observer,
+        timer.as_mut(),
     );
     if let Some(err) = frame_error {
         return Err(anyhow!(err).context("cannot write frames.xyz").into());
@@ -188,7 +217,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
             scene.drive.kc_g_s2,
             scene.drive.rate_d_s
         );
-        slipmap_plot::snapshot::snapshot_png(&a.out.join("snapshot.png"), &engine.world, plan.preflight.kn_g_s2, &title)?;
+        slipmap_plot::snapshot::snapshot_png(&a.out.join("snapshot.png"), engine.world(), plan.preflight.kn_g_s2, &title)?;
     }
     let shear_wall = t1.elapsed().as_secs_f64();
     progress.bar.finish_and_clear();
@@ -196,7 +225,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
 
     let (steps, builds, ov, status, error) = match &result {
         Ok(o) => (o.steps, o.neighbor_builds, o.max_overlap_d, ShearStatus::Complete, None),
-        Err(e) => (engine.step, 0, engine.max_overlap, ShearStatus::Failed, Some(e.to_string())),
+        Err(e) => (engine.step_number(), 0, engine.max_overlap(), ShearStatus::Failed, Some(e.to_string())),
     };
     let record = RunRecord {
         status,
@@ -217,6 +246,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
         neighbor_builds: builds,
         max_overlap_prepare_d: packing.max_overlap_d,
         max_overlap_shear_d: ov,
+        stages: timer.map(|t| StageProfile::new(t.times, steps, plan.disks())),
     };
     match result {
         Ok(_) => {
@@ -231,6 +261,11 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
                     shear_wall,
                     record.particle_steps_per_s
                 );
+                if let Some(p) = &record.stages {
+                    let share = |s: Stage| 100.0 * p.seconds.get(s) / p.total_s.max(1e-12);
+                    let parts: Vec<String> = Stage::ALL.iter().map(|&s| format!("{s:?} {:.1} %", share(s))).collect();
+                    eprintln!("stages: {:.1} ns per disk-step; {}", p.ns_per_disk_step, parts.join(", "));
+                }
             }
             Ok(())
         }
