@@ -95,6 +95,13 @@ impl Engine {
         self.dt
     }
 
+    /// Change the time step (s); the clock's time is then step · new dt. The forces are evaluated
+    /// afresh before the next step (a tangential spring's increment is v_t dt).
+    pub fn set_time_step(&mut self, dt: f64) {
+        self.dt = dt;
+        self.forces_current = false;
+    }
+
     /// Steps since the clock's origin (the start of the drive).
     pub fn step_number(&self) -> u64 {
         self.step

@@ -68,16 +68,16 @@ fn reported_pair_forces_sum_per_disk_to_the_applied_contact_forces() {
 
     // As the step does it (spring advanced by dt): the same forces as a real force evaluation.
     let stepped = pair_forces(&e.world(), &e.neighbors(), &m, e.dt());
-    assert_eq!(e.neighbors(), before, "reporting must not change the history");
+    assert_eq!(e.neighbors(), &before, "reporting must not change the history");
     let mut applied = e.clone();
     applied.evaluate_forces(&m).unwrap();
     assert_sums_match(&applied, &stepped, "spring advanced by dt");
 
     // The dump's instant (no spring increment): what an evaluation with dt = 0 applies.
     let now = e.contact_forces(&m).unwrap();
-    assert_eq!(e.neighbors(), before, "reporting must not change the history");
+    assert_eq!(e.neighbors(), &before, "reporting must not change the history");
     let mut applied0 = e.clone();
-    applied0.dt = 0.0;
+    applied0.set_time_step(0.0);
     applied0.evaluate_forces(&m).unwrap();
     assert_sums_match(&applied0, &now, "springs as stored");
 

@@ -176,7 +176,7 @@ fn pressed_pair(dt: f64, overlap: f64) -> Result<f64, RunError> {
     let m = model(law, Coulomb { mu: 0.5 }, NoCohesion, Spin, NoGravity, still());
     e.run(&m, 2000, u64::MAX, &mut NullSink)?;
     let w = &e.world();
-    if !w.x().iter().chain(&w.vx()).all(|v| v.is_finite()) {
+    if !w.x().iter().chain(w.vx()).all(|v| v.is_finite()) {
         return Err(RunError::NonFinite { step: e.step_number(), time_s: e.time(), disk: 0, x: w.x()[0], y: w.y()[0] });
     }
     Ok(e.max_overlap())
@@ -351,7 +351,7 @@ proptest! {
         let scale: f64 = disks.iter().map(|d| d.mass * (d.vx.abs() + d.vy.abs())).sum();
         e.run(&m, 2000, u64::MAX, &mut NullSink).unwrap();
         let w = &e.world();
-        prop_assert!(w.x().iter().chain(&w.y()).chain(&w.vx()).chain(&w.vy()).chain(&w.omega()).all(|v| v.is_finite()));
+        prop_assert!(w.x().iter().chain(w.y()).chain(w.vx()).chain(w.vy()).chain(w.omega()).all(|v| v.is_finite()));
         let p1 = w.momentum();
         prop_assert!((p1.0 - p0.0).abs() + (p1.1 - p0.1).abs() < 1e-12 * scale, "{:?} -> {:?}", p0, p1);
         let mut nl = NeighborList::new(e.neighbors().skin(), e.neighbors().bond_range());

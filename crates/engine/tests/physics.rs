@@ -432,7 +432,7 @@ fn every_instruction_set_gives_the_same_bytes() {
             return None;
         }
         e.run(&m, 4000, u64::MAX, &mut NullSink).unwrap();
-        Some(e.world())
+        Some(e.into_world())
     };
     let base = run(Isa::Baseline).unwrap();
     let bits = |w: &World| -> Vec<u64> {

@@ -84,7 +84,7 @@ fn packings_settle_without_large_overlaps_for_every_protocol_and_cover() {
         let scene = small(extra);
         let plan = Plan::new(&scene, None).unwrap();
         let p = prepare(&plan).unwrap();
-        let w = &p.world();
+        let w = &p.world;
         let (max, _) = w.overlap_stats();
         assert!(max < 0.05, "{extra:?}: settled max overlap {max} d");
         let c = w.cover().unwrap();
@@ -109,7 +109,7 @@ fn blade_packing_starts_clear() {
     let p = prepare(&plan).unwrap();
     eprintln!("blades: largest overlap in preparation {} d", p.max_overlap_d);
     assert!(p.max_overlap_d <= 0.05, "largest overlap in preparation {} d", p.max_overlap_d);
-    let w = &p.world();
+    let w = &p.world;
     assert_eq!(w.n_mobile(), 720);
     assert_eq!(w.n_bottom(), scene.cell.disks_per_row, "the pillars are gone");
     // Where figures 3 and 4 start (PHYSICS.md §1, §6): the cover rests on the grains (they
