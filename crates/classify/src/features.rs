@@ -210,6 +210,11 @@ const SLIP_POINTS: usize = 16;
 /// and unit amplitude separately (so a regular shape stays regular when waiting times vary,
 /// METHODS §7), resampled and concatenated.
 pub fn cycle_shapes(x: &[f64], ev: &[Event]) -> Vec<Vec<f64>> {
+    cycle_shapes_and_rises(x, ev).into_iter().map(|c| c.0).collect()
+}
+
+/// [`cycle_shapes`], each with its stick stage's rise (force units).
+pub fn cycle_shapes_and_rises(x: &[f64], ev: &[Event]) -> Vec<(Vec<f64>, f64)> {
     let mut out = Vec::new();
     for w in ev.windows(2) {
         let (a, p, b) = (w[0].trough, w[1].peak, w[1].trough);
@@ -223,7 +228,7 @@ pub fn cycle_shapes(x: &[f64], ev: &[Event]) -> Vec<Vec<f64>> {
         }
         let mut shape = resample_unit(&x[a..=p], STICK_POINTS);
         shape.extend(resample_unit(&x[p..=b], SLIP_POINTS));
-        out.push(shape);
+        out.push((shape, x[p] - x[a]));
     }
     out
 }

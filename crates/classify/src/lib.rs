@@ -59,7 +59,9 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// jumps are not region III's smooth stages).
 /// 2.5: one cycle (a stage before the first main slip or after the last longer than `lone_stage`
 /// times every interval) is undetermined; the confidence also asks each half of the record.
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.5";
+/// 2.6: the cut-at-slips shape spread weights each cycle by its rise (a small cycle's normalised
+/// shape carries its noise: IV at unequal waits, defect c).
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.6";
 
 /// The paper's regions, steady sliding (no stick-slip), and the honest answer when the signal is
 /// too short or too coarsely sampled.
@@ -366,7 +368,9 @@ struct Measures {
     /// Intervals (samples) between main-slip peaks, grouped by `events_per_cycle` when cut.
     intervals: Vec<f64>,
     events_per_cycle: usize,
-    dists: Vec<f64>,
+    /// Each cycle's shape distance and its weight (the stick stage's rise when cut at main slips:
+    /// a small cycle's normalised shape carries its noise; 1 when folded).
+    dists: Vec<(f64, f64)>,
     folded: bool,
     stages: Vec<StageFit>,
     fluctuation: f64,
@@ -479,9 +483,12 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
     let (events_per_cycle, dists, intervals) = if let (true, Some(q)) = (folded, &periodicity) {
         let med = features::quantile(&all_intervals, 0.5);
         let k = if med.is_finite() && med > 0.0 { (q.period / med).round().clamp(1.0, 3.0) as usize } else { 1 };
-        (k, features::folded_distances(&x, q.period), all_intervals)
+        (k, features::folded_distances(&x, q.period).into_iter().map(|d| (d, 1.0)).collect(), all_intervals)
     } else {
-        features::grouped(&features::cycle_shapes(&x, &main), &all_intervals, th.min_cycles)
+        let (shapes, rises): (Vec<Vec<f64>>, Vec<f64>) = features::cycle_shapes_and_rises(&x, &main).into_iter().unzip();
+        let (k, d, iv) = features::grouped(&shapes, &all_intervals, th.min_cycles);
+        let w = rises.chunks_exact(k).map(|c| c.iter().sum::<f64>());
+        (k, d.into_iter().zip(w).collect(), iv)
     };
     let stages: Vec<StageFit> = main.windows(2).filter_map(|w| features::fit_stick(&x, w[0].trough, w[1].peak)).collect();
     let drops: Vec<f64> = main.iter().map(|e| x[e.peak] - x[e.trough]).collect();
@@ -618,7 +625,7 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
         let mut same = 0;
         for _ in 0..BOOTSTRAP {
             let iv = if base.intervals.is_empty() { Vec::new() } else { pick(&base.intervals, &mut rng) };
-            let ds = if base.dists.is_empty() { Vec::new() } else { pick(&base.dists, &mut rng) };
+            let ds: Vec<(f64, f64)> = (0..base.dists.len()).map(|_| base.dists[rng.gen_range(0..base.dists.len())]).collect();
             let st: Vec<StageFit> = (0..base.stages.len()).map(|_| base.stages[rng.gen_range(0..base.stages.len())]).collect();
             same += usize::from(decide(&base, &iv, &ds, &st, th, 1.0).region == d.region);
         }
@@ -661,7 +668,7 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
         stages_tested: stages.len(),
         periods: period.map(|p| n as f64 / p),
         interval_cv: Compared::below(features::cv(&base.intervals), th.interval_cv),
-        shape_spread: Compared::below(mean(&base.dists), if periodic { th.fold_spread } else { th.shape_spread }),
+        shape_spread: Compared::below(spread_of(&base.dists), if periodic { th.fold_spread } else { th.shape_spread }),
         shape_method: (!base.dists.is_empty()).then_some(if periodic { "folded at the period" } else { "cut at main slips" }),
         curved_fraction: Compared::above(
             if stages.is_empty() { f64::NAN } else { stages.iter().filter(|s| s.curved).count() as f64 / stages.len() as f64 },
@@ -684,6 +691,12 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
             periodicity: base.periodicity,
         },
     }
+}
+
+/// The shape spread: the weighted mean of the cycles' distances (NaN without cycles).
+fn spread_of(dists: &[(f64, f64)]) -> f64 {
+    let (sw, swd) = dists.iter().fold((0.0, 0.0), |(a, b), &(d, w)| (a + w, b + w * d));
+    swd / sw
 }
 
 /// How consistently the curved stick stages bend: |mean bend sign| over them (None with fewer
@@ -716,7 +729,7 @@ struct Decision {
 /// - curvature: curved when more than `curved_fraction` of the stick stages are, bending one way;
 /// - region: irregular time + curved → III; regular time → V (regular shape) or I (irregular);
 ///   irregular time → IV (regular shape) or II (irregular).
-fn decide(m: &Measures, intervals: &[f64], dists: &[f64], stages: &[StageFit], th: &Thresholds, curvature_scale: f64) -> Decision {
+fn decide(m: &Measures, intervals: &[f64], dists: &[(f64, f64)], stages: &[StageFit], th: &Thresholds, curvature_scale: f64) -> Decision {
     let periodic = m.folded;
     let acf = m.periodicity.as_ref().map_or(f64::NAN, |p| p.at_period);
     let n_events = m.main.len();
@@ -802,7 +815,7 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[f64], stages: &[StageFit], t
     } else {
         Judgement::Undetermined
     };
-    let spread = dists.iter().sum::<f64>() / dists.len().max(1) as f64;
+    let spread = spread_of(dists);
     let spread_th = if periodic { th.fold_spread } else { th.shape_spread };
     let shape = if dists.len() < th.min_cycles {
         Judgement::Undetermined

@@ -163,10 +163,10 @@ fn evaluation_accuracy_is_at_least_95_percent() {
     assert!(accuracy(&o) >= 0.95, "accuracy {:.3}", accuracy(&o));
 }
 
-/// Issue 11's target. It FAILS today (97.0 % overall, but IV 87 %; README, "Calibration and
+/// Issue 11's target. It FAILS today (97.8 % overall, but IV 90 %; README, "Calibration and
 /// evaluation"), so it is not run by default.
 #[test]
-#[ignore = "fails: IV 87 % (target 93 % in every region; overall 97.0 % against 97 %), issue 11 item 7"]
+#[ignore = "fails: IV 90 % (target 93 % in every region; overall 97.8 % against 97 %), issue 11 item 7"]
 fn evaluation_accuracy_is_at_least_97_percent_and_93_in_every_region() {
     let o = outcomes(EVALUATION, &Thresholds::default());
     for t in TRUTHS {
