@@ -637,7 +637,6 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
     for s in &mut stages {
         s.curved = s.delta_bic > curved_th.0 && s.effect > curved_th.1;
     }
-    let mean = |v: &[f64]| if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 };
     let periodic = base.folded;
     let spc = samples_per_cycle(&base.periodicity, &base.main, th);
     let period = if periodic { base.periodicity.as_ref().map(|p| p.period) } else if base.main.len() >= 3 { spc } else { None };
