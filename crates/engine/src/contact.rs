@@ -77,26 +77,6 @@ impl Block {
     }
 }
 
-/// All contact forces at the current positions into `w.fx`, `w.fy`, `w.torque` (zeroed first):
-/// [`clear_forces`] then [`pair_contacts`], the two stages of the step.
-#[inline(always)]
-pub fn contacts<L, F, C, R, G, D>(
-    w: &mut World,
-    nl: &mut NeighborList,
-    b: &mut Block,
-    m: &Model<L, F, C, R, G, D>,
-    dt: f64,
-) -> f64
-where
-    L: ContactLaw,
-    F: Friction,
-    C: Cohesion,
-    R: Rotation,
-{
-    clear_forces::<R>(w);
-    pair_contacts(w, nl, b, m, dt)
-}
-
 /// Zero every disk's force (and torque, with rotation) before the contacts are summed.
 #[inline(always)]
 pub fn clear_forces<R: Rotation>(w: &mut World) {
@@ -107,7 +87,8 @@ pub fn clear_forces<R: Rotation>(w: &mut World) {
     }
 }
 
-/// Every listed pair's contact force added into `w.fx`, `w.fy`, `w.torque`. Updates the springs
+/// Every listed pair's contact force added into `w.fx`, `w.fy`, `w.torque` (zeroed first by
+/// [`clear_forces`]: the step's two stages "clearing forces" and "contacts"). Updates the springs
 /// and bonds in `nl`. Returns the largest overlap / d̄ of a touching pair. Inlined into the step,
 /// so it is compiled for the vector width the step was ([`crate::Isa`]).
 ///
@@ -384,7 +365,7 @@ pub struct PairForce {
 /// Every interacting pair's force (touching, or held by a cohesion bond) at `w`'s positions and
 /// velocities with the springs and bonds of `nl`, computed by the step's own passes (gather, laws)
 /// on a copy of the history: nothing in `nl` changes. `dt` is the spring's increment as in the
-/// step: `contacts` with the same `dt` applies exactly these forces (tested); dt = 0 gives the
+/// step: [`pair_contacts`] with the same `dt` adds exactly these forces (tested); dt = 0 gives the
 /// springs at their stored elongation (LAMMPS `compute pair/local` semantics). Allocates; for
 /// output, never called by the step. `nl` must be current for `w` (see [`NeighborList::needs_rebuild`]).
 pub fn pair_forces<L, F, C, R, G, D>(w: &World, nl: &NeighborList, m: &Model<L, F, C, R, G, D>, dt: f64) -> Vec<PairForce>

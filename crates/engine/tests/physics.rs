@@ -478,7 +478,8 @@ impl<L: ContactLaw, F: Friction, C: Cohesion, Ro: Rotation> Bench<L, F, C, Ro> {
         if self.nl.needs_rebuild(&self.w) {
             self.nl.rebuild(&self.w).unwrap();
         }
-        slipmap_engine::contact::contacts(&mut self.w, &mut self.nl, &mut self.block, &self.m, self.dt);
+        slipmap_engine::contact::clear_forces::<Ro>(&mut self.w);
+        slipmap_engine::contact::pair_contacts(&mut self.w, &mut self.nl, &mut self.block, &self.m, self.dt);
     }
     /// One step with an external force `ext` on disk 0; `held` disks do not move.
     fn step(&mut self, ext: (f64, f64), held: usize) {
@@ -571,7 +572,8 @@ fn cohesion_friction_cap() {
             b.nl.rebuild(&b.w).unwrap();
         }
         let before: Vec<(f64, f64)> = (0..b.nl.len()).map(|k| b.nl.spring(k)).collect();
-        slipmap_engine::contact::contacts(&mut b.w, &mut b.nl, &mut b.block, &b.m, b.dt);
+        slipmap_engine::contact::clear_forces::<Spin>(&mut b.w);
+        slipmap_engine::contact::pair_contacts(&mut b.w, &mut b.nl, &mut b.block, &b.m, b.dt);
         let w = &b.w;
         for k in 0..b.nl.len() {
             let (i, j) = b.nl.pair(k);
