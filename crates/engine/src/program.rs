@@ -100,8 +100,8 @@ impl ModelVisitor for Pass<'_, '_, '_> {
     }
 }
 
-/// The run's chunks; at least one call of the step loop (so a run of 0 steps still evaluates
-/// the forces, as every stage of the preparation always has).
+/// The run's chunks; an unwatched run makes at least one call of the step loop (so a stage of
+/// 0 steps still evaluates the forces, as every stage of the preparation always has).
 #[allow(clippy::too_many_arguments)]
 fn chunks<L, F, C, R, G, D, T>(
     engine: &mut Engine,
@@ -122,6 +122,7 @@ where
     D: Drive,
     T: Timer,
 {
+    let watched = between.is_some();
     let mut show = |engine: &Engine, steps: u64| -> Flow {
         match between.as_mut() {
             Some(f) => {
@@ -132,7 +133,9 @@ where
         }
     };
     let chunk = if chunk == 0 { steps } else { chunk };
-    if show(engine, 0) == Flow::Stop {
+    // A watched run of 0 steps is only looked at, not evaluated (a shear's first frame under
+    // `--steps 0`, a lowering with no room to go).
+    if show(engine, 0) == Flow::Stop || (watched && steps == 0) {
         return Ok(0);
     }
     let mut done = 0;
