@@ -4,7 +4,8 @@
 //! by eye, label by the classifier, confidence, reason) and asserts that they agree on at least
 //! 90 % of the signals. "undetermined" by eye agrees only with undetermined.
 
-use std::io::Read;
+mod common;
+
 use std::path::PathBuf;
 
 use slipmap_classify::{classify, Region, ShearSignal, Thresholds};
@@ -13,44 +14,14 @@ fn gallery() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/gallery"))
 }
 
-/// The signal `signals/<id>.csv.gz` (header `t_s,force_dyn`).
+/// The signal `signals/<id>.csv.gz` of this gallery.
 fn read(id: &str) -> ShearSignal {
-    let path = gallery().join("signals").join(format!("{id}.csv.gz"));
-    let mut text = String::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display())))
-        .read_to_string(&mut text)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let (mut t, mut f) = (Vec::new(), Vec::new());
-    for line in text.lines().skip(1) {
-        let mut it = line.split(',').map(|v| v.trim().parse::<f64>().unwrap_or_else(|e| panic!("{}: {line}: {e}", path.display())));
-        t.push(it.next().unwrap());
-        f.push(it.next().unwrap());
-    }
-    ShearSignal::from_pairs(&t, &f, &path.display().to_string()).unwrap()
+    common::read(&gallery(), id)
 }
 
 /// The labels by eye: (id, label, reason).
 fn labels() -> Vec<(String, Region, String)> {
-    let text = std::fs::read_to_string(gallery().join("labels.csv")).unwrap();
-    text.lines()
-        .skip(1)
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| {
-            let (id, rest) = l.split_once(',').unwrap();
-            let (label, reason) = rest.split_once(',').unwrap();
-            let region = match label {
-                "I" => Region::I,
-                "II" => Region::II,
-                "III" => Region::III,
-                "IV" => Region::IV,
-                "V" => Region::V,
-                "steady" => Region::Steady,
-                "undetermined" => Region::Undetermined,
-                other => panic!("labels.csv: {id}: unknown label {other}"),
-            };
-            (id.to_string(), region, reason.trim_matches('"').to_string())
-        })
-        .collect()
+    common::labels(&gallery())
 }
 
 /// The issue's target. It FAILS today (35 of 53, 66.0 %, classifier 2.4; README, "Gallery"), so it is not run by

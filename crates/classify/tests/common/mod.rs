@@ -1,0 +1,52 @@
+//! What the two by-eye galleries (tests/gallery, tests/cells) share: reading a stored signal and
+//! the labels written by eye.
+
+use std::io::Read;
+use std::path::Path;
+
+use slipmap_classify::{Region, ShearSignal};
+
+/// The signal `dir/signals/<id>.csv.gz` (header `t_s,force_dyn`).
+pub fn read(dir: &Path, id: &str) -> ShearSignal {
+    let path = dir.join("signals").join(format!("{id}.csv.gz"));
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display())))
+        .read_to_string(&mut text)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let (mut t, mut f) = (Vec::new(), Vec::new());
+    for line in text.lines().skip(1) {
+        let mut it = line.split(',').map(|v| v.trim().parse::<f64>().unwrap_or_else(|e| panic!("{}: {line}: {e}", path.display())));
+        t.push(it.next().unwrap());
+        f.push(it.next().unwrap());
+    }
+    ShearSignal::from_pairs(&t, &f, &path.display().to_string()).unwrap()
+}
+
+/// A label by eye, as labels.csv writes it.
+pub fn region(label: &str, file: &Path, id: &str) -> Region {
+    match label {
+        "I" => Region::I,
+        "II" => Region::II,
+        "III" => Region::III,
+        "IV" => Region::IV,
+        "V" => Region::V,
+        "steady" => Region::Steady,
+        "undetermined" => Region::Undetermined,
+        other => panic!("{}: {id}: unknown label {other}", file.display()),
+    }
+}
+
+/// The labels by eye in `dir/labels.csv`: (id, label, reason).
+pub fn labels(dir: &Path) -> Vec<(String, Region, String)> {
+    let file = dir.join("labels.csv");
+    let text = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    text.lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| {
+            let (id, rest) = l.split_once(',').unwrap();
+            let (label, reason) = rest.split_once(',').unwrap();
+            (id.to_string(), region(label, &file, id), reason.trim_matches('"').to_string())
+        })
+        .collect()
+}
