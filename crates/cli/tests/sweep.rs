@@ -206,6 +206,7 @@ fn diff_reports_changed_regions_and_exits_3() {
     let mut d: serde_json::Value = serde_json::from_slice(&std::fs::read(a.join("diagram.json")).unwrap()).unwrap();
     let old = d["cells"][0]["region"].as_str().unwrap().to_string();
     d["cells"][0]["region"] = serde_json::json!(if old == "V" { "II" } else { "V" });
+    d["cells"][0]["region_grains"] = d["cells"][0]["region"].clone();
     std::fs::write(b.join("diagram.json"), serde_json::to_vec(&d).unwrap()).unwrap();
     let r = dir.join("r1");
     let o = slipmap(&["diff", a.to_str().unwrap(), b.to_str().unwrap(), "--out", r.to_str().unwrap()]);
@@ -215,6 +216,10 @@ fn diff_reports_changed_regions_and_exits_3() {
     assert_eq!((report["compared"].as_u64(), report["agree"].as_u64()), (Some(2), Some(1)));
     assert!(std::fs::read_to_string(r.join("report.md")).unwrap().contains("1 cell(s) changed region"));
     assert!(std::fs::read_to_string(r.join("report.md")).unwrap().contains("majorities agree in 1 of 2 cells (50 %"));
+    // Each signal's majorities are compared too: only the grains' one was changed.
+    let by = &report["by_signal"];
+    assert_eq!((by["grains"]["agree"].as_u64(), by["grains-lowpass"]["agree"].as_u64(), by["spring"]["agree"].as_u64()), (Some(1), Some(2), Some(2)));
+    assert!(by["grains"]["either_decisive"].as_u64().unwrap() >= 1, "the changed cell says V or II: {by}");
 
     // Disjoint seed sets: seeds 1…3 against 11…13, on the same grid.
     let s1 = dir.join("s1");

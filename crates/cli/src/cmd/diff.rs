@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use anyhow::anyhow;
 use clap::Args;
 use slipmap_sweep::diagram::read_diagram;
-use slipmap_sweep::{Diagram, DiagramCell};
+use slipmap_classify::Region;
+use slipmap_sweep::{CellRegion, Diagram, DiagramCell};
 
 use crate::{input_error, Failure};
 
@@ -36,6 +37,16 @@ fn grid(d: &Diagram) -> BTreeSet<(String, String)> {
 /// The seeds a diagram's cells ran.
 fn seeds(d: &Diagram) -> BTreeSet<u64> {
     d.cells.iter().flat_map(|c| c.seeds.iter().map(|s| s.seed)).collect()
+}
+
+/// Each signal's majority of a cell (the diagram's own signal is one of them).
+fn by_signal(c: &DiagramCell) -> [(&'static str, CellRegion); 3] {
+    [("grains", c.region_grains), ("grains-lowpass", c.region_lowpass), ("spring", c.region_spring)]
+}
+
+/// Whether a majority says something: a region other than `undetermined` (not mixed).
+fn decisive(r: CellRegion) -> bool {
+    r.region().is_some_and(|r| r != Region::Undetermined)
 }
 
 fn show(set: &BTreeSet<(String, String)>) -> String {
@@ -70,12 +81,24 @@ pub fn diff(a: DiffArgs) -> Result<(), Failure> {
     let olds: BTreeMap<(String, String), &DiagramCell> = old.cells.iter().map(|c| (point(c), c)).collect();
     let mut changed = Vec::new();
     let (mut compared, mut agree, mut agree_mixed, mut only_new) = (0usize, 0usize, 0usize, 0usize);
+    // Per signal: cells whose majorities agree, and the same among the cells where at least one of
+    // the two says something (a region other than undetermined): two undetermined majorities agree
+    // without either run having decided anything, so the first share flatters short records.
+    let mut signals: BTreeMap<&str, [usize; 3]> = BTreeMap::new();
     for c in &new.cells {
         let Some(o) = olds.get(&point(c)) else {
             only_new += 1;
             continue;
         };
         compared += 1;
+        for ((name, r_old), (_, r_new)) in by_signal(o).into_iter().zip(by_signal(c)) {
+            let t = signals.entry(name).or_default();
+            t[0] += usize::from(r_old == r_new);
+            if decisive(r_old) || decisive(r_new) {
+                t[1] += 1;
+                t[2] += usize::from(r_old == r_new);
+            }
+        }
         if o.region == c.region {
             agree += 1;
             agree_mixed += usize::from(c.region == slipmap_sweep::CellRegion::Mixed);
@@ -112,6 +135,12 @@ pub fn diff(a: DiffArgs) -> Result<(), Failure> {
         100.0 * share,
         changed.len(),
     );
+    md += "| signal | majorities agree | among cells where either says a region (not undetermined) |\n|---|---|---|\n";
+    for (name, [same, said, said_same]) in &signals {
+        let pct = |a: usize, b: usize| if b > 0 { format!("{:.0} %", 100.0 * a as f64 / b as f64) } else { "–".into() };
+        md += &format!("| {name} | {same} of {compared} ({}) | {said_same} of {said} ({}) |\n", pct(*same, compared), pct(*said_same, *said));
+    }
+    md += "\n";
     if !changed.is_empty() {
         md += "| K_c (g/s²) | rate (d/s) | old (agreement, seeds) | new (agreement, seeds) |\n|---|---|---|---|\n";
         for c in &changed {
@@ -133,6 +162,9 @@ pub fn diff(a: DiffArgs) -> Result<(), Failure> {
     let report = serde_json::json!({
         "compared": compared, "agree": agree, "agree_share": share, "agree_mixed": agree_mixed,
         "changed": changed, "only_in_old": only_old, "only_in_new": only_new, "seeds_disjoint": disjoint,
+        "by_signal": signals.iter().map(|(name, [same, said, said_same])| (name.to_string(), serde_json::json!({
+            "agree": same, "either_decisive": said, "agree_either_decisive": said_same,
+        }))).collect::<serde_json::Map<_, _>>(),
     });
     fs::write(out.join("report.json"), serde_json::to_string_pretty(&report)?)?;
     print!("{md}");
