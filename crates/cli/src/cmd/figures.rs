@@ -41,6 +41,31 @@ pub struct FiguresArgs {
     pub dry_run: bool,
 }
 
+/// What one figure's sweep cost: this invocation's wall time and what it did, and the sum of every
+/// stored cell's own run time (a rerun reuses cells, so its wall time alone says nothing of the cost).
+struct FigureTiming {
+    fig: &'static str,
+    wall_s: f64,
+    cells: usize,
+    simulated: usize,
+    relabelled: usize,
+    cells_run_s: f64,
+}
+
+impl FigureTiming {
+    fn of(fig: &'static str, run: &slipmap_sweep::EnsemblesRun, wall_s: f64) -> FigureTiming {
+        let records = || run.ensembles.iter().flat_map(|e| &e.records);
+        FigureTiming {
+            fig,
+            wall_s,
+            cells: records().count(),
+            simulated: run.simulated,
+            relabelled: run.relabelled,
+            cells_run_s: records().map(|r| r.wall_s).sum(),
+        }
+    }
+}
+
 /// The four built-in sweeps, then figures 1–5 and the claims table.
 pub fn figures(a: FiguresArgs) -> Result<(), Failure> {
     // A dry run writes nothing, so it takes no lock.
@@ -73,7 +98,7 @@ pub fn figures(a: FiguresArgs) -> Result<(), Failure> {
                 slipmap_plot::diagram::plot_diagram(&d.for_signal(other), &dir.join(format!("{fig}-{}", other.name())), Some(kd_of(&plan)))?;
             }
         }
-        timing.push((fig, t_fig.elapsed().as_secs_f64()));
+        timing.push(FigureTiming::of(fig, &run, t_fig.elapsed().as_secs_f64()));
         if !a.quiet {
             crate::cmd::sweep::summarise(fig, &run, t_fig.elapsed().as_secs_f64());
         }
@@ -86,9 +111,16 @@ pub fn figures(a: FiguresArgs) -> Result<(), Failure> {
     figure5(&a.out, &all_records)?;
     let claims = slipmap_studies::claims::table(&diagrams);
     fs::write(a.out.join("claims.md"), &claims)?;
-    let mut summary = format!("# slipmap figures, {} fidelity\n\nwall time on {} job(s): {:.0} s\n\n", a.fidelity, a.jobs, t.elapsed().as_secs_f64());
-    for (fig, s) in &timing {
-        summary += &format!("- {fig}: {s:.0} s\n");
+    let mut summary = format!(
+        "# slipmap figures, {} fidelity\n\nwall time of this invocation on {} job(s): {:.0} s. A rerun reuses stored cells, so its wall time \
+         is not the figures' cost: the last column sums every cell's own run time (core-seconds), whenever it ran.\n\n\
+         | figure | wall (s) | seed cells | simulated now | relabelled now | cells' run time (core-s) |\n|---|---|---|---|---|---|\n",
+        a.fidelity,
+        a.jobs,
+        t.elapsed().as_secs_f64()
+    );
+    for f in &timing {
+        summary += &format!("| {} | {:.0} | {} | {} | {} | {:.0} |\n", f.fig, f.wall_s, f.cells, f.simulated, f.relabelled, f.cells_run_s);
     }
     fs::write(a.out.join("timing.md"), summary)?;
     if !a.quiet {

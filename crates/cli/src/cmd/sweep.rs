@@ -253,15 +253,19 @@ pub fn summarise(name: &str, run: &slipmap_sweep::EnsemblesRun, wall_s: f64) {
     if run.relabelled > 0 {
         eprintln!("{name}: {} stored cell(s) relabelled by the current classifier", run.relabelled);
     }
+    // Shorter than planned for two reasons that must not be confused: the hold rule's early stop
+    // (a saving) and the guard's stop (a failed run, its labels undetermined).
+    let held = records.iter().filter(|r| r.stopped_early && r.status == slipmap_sweep::RunStatus::Ok).count();
+    let guarded = records.iter().filter(|r| r.status == slipmap_sweep::RunStatus::Failed).count();
     eprintln!(
-        "{name}: {} points, {} seed cells ({} simulated now) in {} round(s), {wall_s:.1} s wall; {:.0} s simulated of {:.0} s planned ({:.0} % saved by early stopping)",
+        "{name}: {} points, {} seed cells ({} simulated now) in {} round(s), {wall_s:.1} s wall; {:.0} s simulated of {:.0} s planned \
+         ({held} cell(s) stopped early by the hold rule, {guarded} stopped by the guard)",
         run.ensembles.len(),
         records.len(),
         run.simulated,
         run.rounds,
         simulated,
         planned,
-        100.0 * (1.0 - simulated / planned.max(1e-9))
     );
 }
 
