@@ -517,3 +517,21 @@ fn the_contact_dump_has_a_frame_per_xyz_frame_whose_pairs_sum_to_each_disks_forc
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--dump-contacts: the contacts are dumped with the frames; add --dump-every N"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_reader_that_stops_early_ends_the_output_without_a_panic() {
+    let dir = tmp("broken-pipe");
+    let csv = dir.join("saw.csv");
+    // A sawtooth: 40 cycles of 50 samples.
+    let rows: String = (0..2000).map(|i| format!("{},{}\n", i as f64 * 0.01, (i % 50) as f64 / 50.0)).collect();
+    std::fs::write(&csv, format!("t_s,f_res_dyn\n{rows}")).unwrap();
+    // 100 JSON lines of a few kB each: far more than a pipe holds, so the writes go on after `head` has gone.
+    let files = vec![csv.to_str().unwrap(); 100].join(" ");
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(format!("'{}' classify --json {files} | head -c 100 > /dev/null", env!("CARGO_BIN_EXE_slipmap")))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"), "{}", String::from_utf8_lossy(&o.stderr));
+}
