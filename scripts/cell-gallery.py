@@ -31,8 +31,6 @@ import sys
 CELLS_PER_FIGURE = 8      # cells sampled from each figure's ok cells (all seeds), 32 in all
 SAMPLE_SEED = 20261215    # seed of the cell sample and of the id shuffle
 SENSOR_PER_CYCLE = 10.0   # the sweeps' sensor: cutoff = 10 / expected cycle (key.rs SENSOR_BANDWIDTH)
-ZOOM_CYCLES = 10          # the zoom panel shows this many zoom periods (as scripts/gallery.py)
-MARKER_BELOW = 25         # samples per zoom period under which the zoom marks every sample
 
 
 def sensor_lowpass(x, dt_s, cutoff_hz):
@@ -132,34 +130,16 @@ def zoom_period(m):
 
 
 def plot(out):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from PIL import Image
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    from gallery import neutral_plot  # the same neutral plot as the first gallery
     os.makedirs(os.path.join(out, "plots"), exist_ok=True)
     for m in csv.DictReader(open(os.path.join(out, "manifest.csv"))):
         with gzip.open(os.path.join(out, "signals", f"{m['id']}.csv.gz"), "rt") as f:
             next(f)
             t, y = zip(*((float(a), float(b)) for a, b in (line.split(",") for line in f)))
         period = zoom_period(m)
-        dt = (t[-1] - t[0]) / (len(t) - 1)
-        per_cycle = period / dt
-        lo = max(t[0], t[-1] - ZOOM_CYCLES * period)
-        i0 = next(i for i, x in enumerate(t) if x >= lo)
-        fig, (a1, a2) = plt.subplots(2, 1, figsize=(11, 6.5), dpi=100)
-        a1.plot(t, y, lw=0.5, color="k", marker="." if len(t) < 1500 and per_cycle < MARKER_BELOW else None, ms=2)
-        a2.plot(t[i0:], y[i0:], lw=0.7, color="k", marker="." if per_cycle < MARKER_BELOW else None, ms=3)
-        for a in (a1, a2):
-            a.set_xlabel("time (s)")
-            a.set_ylabel("force (dyn)")
-            a.margins(x=0.01)
-        a1.set_title(m["id"])
-        fig.tight_layout()
-        png = io.BytesIO()
-        fig.savefig(png, format="png")
-        plt.close(fig)
-        # black lines on white: 16 grey levels keep the anti-aliasing and make the file 4x smaller
-        Image.open(png).convert("L").quantize(16).save(os.path.join(out, "plots", f"{m['id']}.png"), optimize=True)
+        per_cycle = period / ((t[-1] - t[0]) / (len(t) - 1))
+        neutral_plot(t, y, m["id"], period, per_cycle, os.path.join(out, "plots", f"{m['id']}.png"))
     print(f"plots in {os.path.join(out, 'plots')}")
 
 

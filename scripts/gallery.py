@@ -337,11 +337,34 @@ def stage_pack():
           f"{sum(e['source'] == 'lammps' for e in es)} LAMMPS), {len(failed)} failed runs")
 
 
-def stage_plot():
+def neutral_plot(t, y, title, period, per_cycle, path):
+    """The labeller's plot of one signal: the whole record and a zoom on its last ZOOM_CYCLES periods,
+    axes "time (s)" and "force (dyn)", the title alone naming it (the labels are given blind); every
+    sample marked where a cycle holds fewer than MARKER_BELOW of them."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from PIL import Image
+    lo = max(t[0], t[-1] - ZOOM_CYCLES * period)
+    i0 = next(i for i, x in enumerate(t) if x >= lo)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(11, 6.5), dpi=100)
+    whole_marks = len(t) < 1500 and per_cycle < MARKER_BELOW
+    a1.plot(t, y, lw=0.5, color="k", marker="." if whole_marks else None, ms=2)
+    a2.plot(t[i0:], y[i0:], lw=0.7, color="k", marker="." if per_cycle < MARKER_BELOW else None, ms=3)
+    for a in (a1, a2):
+        a.set_xlabel("time (s)")
+        a.set_ylabel("force (dyn)")
+        a.margins(x=0.01)
+    a1.set_title(title)
+    fig.tight_layout()
+    png = io.BytesIO()
+    fig.savefig(png, format="png")
+    plt.close(fig)
+    # black lines on white: 16 grey levels keep the anti-aliasing and make the file 4x smaller
+    Image.open(png).convert("L").quantize(16).save(path, optimize=True)
+
+
+def stage_plot():
     os.makedirs(os.path.join(GALLERY, "plots"), exist_ok=True)
     for m in csv.DictReader(open(os.path.join(GALLERY, "manifest.csv"))):
         if not m["id"]:
@@ -349,25 +372,8 @@ def stage_plot():
         with gzip.open(os.path.join(GALLERY, "signals", f"{m['id']}.csv.gz"), "rt") as f:
             next(f)
             t, y = zip(*((float(a), float(b)) for a, b in (line.split(",") for line in f)))
-        period = float(m["zoom_period_s"])
-        per_cycle = float(m["samples_per_zoom_period"])
-        lo = max(t[0], t[-1] - ZOOM_CYCLES * period)
-        i0 = next(i for i, x in enumerate(t) if x >= lo)
-        fig, (a1, a2) = plt.subplots(2, 1, figsize=(11, 6.5), dpi=100)
-        whole_marks = len(t) < 1500 and per_cycle < MARKER_BELOW
-        a1.plot(t, y, lw=0.5, color="k", marker="." if whole_marks else None, ms=2)
-        a2.plot(t[i0:], y[i0:], lw=0.7, color="k", marker="." if per_cycle < MARKER_BELOW else None, ms=3)
-        for a in (a1, a2):
-            a.set_xlabel("time (s)")
-            a.set_ylabel("force (dyn)")
-            a.margins(x=0.01)
-        a1.set_title(m["id"])
-        fig.tight_layout()
-        png = io.BytesIO()
-        fig.savefig(png, format="png")
-        plt.close(fig)
-        # black lines on white: 16 grey levels keep the anti-aliasing and make the file 4x smaller
-        Image.open(png).convert("L").quantize(16).save(os.path.join(GALLERY, "plots", f"{m['id']}.png"), optimize=True)
+        neutral_plot(t, y, m["id"], float(m["zoom_period_s"]), float(m["samples_per_zoom_period"]),
+                     os.path.join(GALLERY, "plots", f"{m['id']}.png"))
     print(f"plots in {os.path.join(GALLERY, 'plots')}")
 
 
