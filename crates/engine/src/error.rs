@@ -36,11 +36,12 @@ pub enum RunError {
     NonFinite { step: u64, time_s: f64, disk: usize, x: f64, y: f64 },
     #[error(
         "overlap beyond d/4 at step {step} (t = {time_s:.6} s): disks {i} and {j} ({}, {}) overlap by \
-         {overlap_d:.3} d (limit 0.25 d); likely cause: an impact faster than the contact stiffness \
+         {overlap_d:.3} d (limit {} d); likely cause: an impact faster than the contact stiffness \
          can stop (a high drive rate: lower the rate or raise Y or k_n), a load too large for the \
          stiffness (lower g or the cover mass), or a time step too large",
         overloads.first().map_or("?", |o| o.kind.name()),
-        overloads.first().map_or("?", |o| if o.impact { "an impact" } else { "a slow overload" })
+        overloads.first().map_or("?", |o| if o.impact { "an impact" } else { "a slow overload" }),
+        crate::OVERLAP_LIMIT_D
     )]
     Overlap { step: u64, time_s: f64, i: usize, j: usize, overlap_d: f64, overloads: Vec<Overload> },
     #[error("the packing does not match this scene: {reason}")]

@@ -67,7 +67,7 @@ impl Engine {
             step: 0,
             viscous: 0.0,
             cover_descent_cm_s: 0.0,
-            overlap_limit: 0.25,
+            overlap_limit: crate::OVERLAP_LIMIT_D,
             max_overlap: 0.0,
             forces_current: false,
             isa: Isa::detect(),

@@ -79,6 +79,12 @@ pub use world::{Disk, DiskKind, World};
 
 use serde::{Deserialize, Serialize};
 
+/// The largest overlap of two disks a run accepts, in diameters: d/4. Beyond it the contact law
+/// (eq. 1) is far outside its small-overlap validity, so the pre-flight refuses a scene whose static
+/// overlap would exceed it ([`Refusal`]) and the guard stops a run that reaches it
+/// ([`RunError::Overlap`]).
+pub const OVERLAP_LIMIT_D: f64 = 0.25;
+
 /// Engine version: part of every packing key and cell hash, so a new engine never reuses old results.
 /// The `+nN` suffix is bumped whenever a change alters the numbers a run produces.
 pub const ENGINE_VERSION: &str = concat!("slipmap-engine ", env!("CARGO_PKG_VERSION"), "+n5");

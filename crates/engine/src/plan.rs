@@ -170,7 +170,7 @@ pub fn preflight(scene: &Scene, steps: Option<u64>) -> Preflight {
     let coh = if scene.cohesion.enabled { 2.0 * scene.cohesion.k_g_cm_s2 * d * d } else { 0.0 };
     let overlap_column = (column_load + coh) / kn / d;
     let overlap_hex = (column_load / 3f64.sqrt() + coh) / kn / d;
-    let limit = 0.25;
+    let limit = crate::OVERLAP_LIMIT_D;
 
     let p = &scene.packing;
     // With blades, the lowering of the cover into the bed (about blade_disks + 1 d of descent)
