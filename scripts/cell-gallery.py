@@ -28,7 +28,8 @@ import os
 import random
 import sys
 
-CELLS_PER_FIGURE = 8      # cells sampled from each figure's ok cells (all seeds), 32 in all
+CELLS_PER_FIGURE = 8      # cells sampled from each figure's ok cells, 32 in all ...
+MAX_SEED = 3              # ... among seeds 1-3 (the folder may hold more: the adaptive ensemble adds 4-5)
 SAMPLE_SEED = 20261215    # seed of the cell sample and of the id shuffle
 SENSOR_PER_CYCLE = 10.0   # the sweeps' sensor: cutoff = 10 / expected cycle (key.rs SENSOR_BANDWIDTH)
 
@@ -63,7 +64,8 @@ def read_rows(path):
 
 
 def fmt_kc(kc):
-    return "inf" if kc is None or (isinstance(kc, str) and kc == "inf") or kc == float("inf") else repr(float(kc))
+    """A cell JSON's K_c (g/s^2): a number, or the string "inf" (constant velocity)."""
+    return "inf" if kc == "inf" else repr(float(kc))
 
 
 def pack(results, out):
@@ -76,7 +78,7 @@ def pack(results, out):
             if not name.endswith(".json"):
                 continue
             j = json.load(open(os.path.join(cells_dir, name)))
-            if j.get("status") != "ok" or not os.path.exists(os.path.join(cells_dir, j["hash"] + ".csv")):
+            if j.get("status") != "ok" or j["seed"] > MAX_SEED or not os.path.exists(os.path.join(cells_dir, j["hash"] + ".csv")):
                 continue
             cells.append(j)
         # the newest engine only (a folder may hold cells of an older engine beside the current ones)
