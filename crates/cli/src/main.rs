@@ -126,13 +126,6 @@ pub fn lock_folder(dir: &std::path::Path) -> Result<slipmap_sweep::lock::FolderL
 }
 
 fn main() -> ExitCode {
-    // Rust ignores SIGPIPE, so a closed pipe (`slipmap classify … | head`) makes `println!` panic.
-    // Output to a reader that has gone is not an error of ours: die of the signal, as Unix tools do.
-    #[cfg(unix)]
-    // SAFETY: called first, before any thread exists; SIG_DFL is a valid disposition for SIGPIPE.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

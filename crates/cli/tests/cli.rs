@@ -527,11 +527,22 @@ fn a_reader_that_stops_early_ends_the_output_without_a_panic() {
     std::fs::write(&csv, format!("t_s,f_res_dyn\n{rows}")).unwrap();
     // 100 JSON lines of a few kB each: far more than a pipe holds, so the writes go on after `head` has gone.
     let files = vec![csv.to_str().unwrap(); 100].join(" ");
+    let (table, code) = (dir.join("t.csv"), dir.join("code"));
+    // slipmap's own exit code goes to a file (the pipeline's is head's).
     let o = Command::new("sh")
         .arg("-c")
-        .arg(format!("'{}' classify --json {files} | head -c 100 > /dev/null", env!("CARGO_BIN_EXE_slipmap")))
+        .arg(format!(
+            "('{}' classify --json {files} --table '{}'; echo $? > '{}') | head -c 100 > /dev/null",
+            env!("CARGO_BIN_EXE_slipmap"),
+            table.display(),
+            code.display()
+        ))
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read_to_string(&code).unwrap().trim(), "0", "{}", String::from_utf8_lossy(&o.stderr));
     assert!(!String::from_utf8_lossy(&o.stderr).contains("panicked"), "{}", String::from_utf8_lossy(&o.stderr));
+    // What was asked for in a file is written in full although nobody read the words.
+    let rows = std::fs::read_to_string(&table).unwrap().lines().count();
+    assert_eq!(rows, 101, "the table holds a header and one row per file");
 }

@@ -11,6 +11,36 @@ use slipmap_classify::{classify, read_signal, Column, Loaded, ReadOptions, Repor
 
 use crate::{input_error, Failure};
 
+/// Standard output that its reader may stop reading (`slipmap classify *.csv --table t.csv | head`):
+/// once the pipe is closed the rest of the words are dropped, and what was asked for in files (the
+/// table, the plot) is still written in full. Any other write error is an error.
+#[derive(Default)]
+struct Words {
+    closed: bool,
+}
+
+impl Words {
+    fn say(&mut self, text: std::fmt::Arguments<'_>) -> anyhow::Result<()> {
+        if self.closed {
+            return Ok(());
+        }
+        match std::io::stdout().lock().write_fmt(text) {
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {
+                self.closed = true;
+                Ok(())
+            }
+            r => r.map_err(|e| anyhow::anyhow!("standard output: cannot write: {e}")),
+        }
+    }
+}
+
+/// `println!` to [`Words`].
+macro_rules! say {
+    ($words:expr, $($arg:tt)*) => {
+        $words.say(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
 #[derive(Args, Debug)]
 pub struct ClassifyArgs {
     /// Signal files: CSV (`,` or `;`, decimal commas with `;`), TSV or whitespace text (header
@@ -72,10 +102,11 @@ pub fn run(a: ClassifyArgs) -> Result<(), Failure> {
         None => None,
     };
     let batch = a.files.len() > 1;
+    let mut words = Words::default();
     let mut worst: Option<Failure> = None;
     for file in &a.files {
         let shown = if file.as_os_str() == "-" { "standard input".to_string() } else { file.display().to_string() };
-        let outcome = classify_one(file, &shown, &opts, &a, batch);
+        let outcome = classify_one(file, &shown, &opts, &a, batch, &mut words);
         let row = match &outcome {
             Ok((report, loaded)) => {
                 let v = serde_json::to_value(report)?;
@@ -100,7 +131,7 @@ pub fn run(a: ClassifyArgs) -> Result<(), Failure> {
             if batch {
                 // Reported here and the batch goes on; the exit code remembers the worst.
                 if a.json {
-                    println!("{}", serde_json::json!({ "input": { "file": shown }, "error": format!("{:#}", f.error) }));
+                    say!(words, "{}", serde_json::json!({ "input": { "file": shown }, "error": format!("{:#}", f.error) }))?;
                 }
                 eprintln!("error: {:#}", f.error);
                 if worst.as_ref().map_or(true, |w| f.code > w.code) {
@@ -140,7 +171,7 @@ fn csv_field(s: &str) -> String {
 }
 
 /// Read, classify and report one file (its summary, or its JSON), and draw it if asked.
-fn classify_one(file: &Path, shown: &str, opts: &ReadOptions, a: &ClassifyArgs, batch: bool) -> Result<(Report, Loaded), Failure> {
+fn classify_one(file: &Path, shown: &str, opts: &ReadOptions, a: &ClassifyArgs, batch: bool, words: &mut Words) -> Result<(Report, Loaded), Failure> {
     let loaded = read_signal(file, opts).map_err(input_error)?;
     // The plot's place is checked before the analysis, which can take seconds.
     let plot_file = a.plot.as_ref().map(|p| create_output(p, "--plot").map(|f| (p, f))).transpose()?;
@@ -176,20 +207,20 @@ fn classify_one(file: &Path, shown: &str, opts: &ReadOptions, a: &ClassifyArgs, 
         let mut v = serde_json::to_value(&report)?;
         v["input"] = input;
         if batch {
-            println!("{}", serde_json::to_string(&v)?);
+            say!(words, "{}", serde_json::to_string(&v)?)?;
         } else {
-            println!("{}", serde_json::to_string_pretty(&v)?);
+            say!(words, "{}", serde_json::to_string_pretty(&v)?)?;
         }
     } else if batch {
-        println!("{shown}: region {} (confidence {:.2}): {}", report.region, report.confidence, report.reason);
+        say!(words, "{shown}: region {} (confidence {:.2}): {}", report.region, report.confidence, report.reason)?;
     } else {
-        print!("{}", summary(Path::new(shown), &report));
-        println!("  read:      {read_as}");
+        words.say(format_args!("{}", summary(Path::new(shown), &report)))?;
+        say!(words, "  read:      {read_as}")?;
         if loaded.missing_filled > 0 {
-            println!("  note: {} missing (NaN) force value(s) interpolated", loaded.missing_filled);
+            say!(words, "  note: {} missing (NaN) force value(s) interpolated", loaded.missing_filled)?;
         }
         if loaded.resampled {
-            println!("  note: {} uneven or too many rows resampled onto {} uniform samples", loaded.rows, signal.len());
+            say!(words, "  note: {} uneven or too many rows resampled onto {} uniform samples", loaded.rows, signal.len())?;
         }
     }
     if a.json || batch {
