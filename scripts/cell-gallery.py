@@ -9,8 +9,15 @@ force raw, the grains' force through the sweeps' sensor (crates/sweep/src/cell.r
 the same biquad, applied over the whole record and cut at the discard, as the sweep does), and the
 spring force (not at K_c = inf, where there is no spring).
 
-usage: scripts/cell-gallery.py pack RESULTS OUT   sample cells of RESULTS/fig1..4/cells into OUT
+usage: scripts/cell-gallery.py pack RESULTS OUT [--seeds LO-HI] [--sample-seed S]
+                                                  sample cells of RESULTS/fig1..4/cells into OUT
        scripts/cell-gallery.py plot OUT           neutral plots OUT/plots/cNN.png (title = id only)
+
+--seeds LO-HI      the seeds sampled among (default 1-3: the held-out gallery crates/classify/tests/cells);
+--sample-seed S    the seed of the sample and of the id shuffle (default 20261215). The calibration
+                   gallery crates/classify/tests/simcal is `--seeds 11-13 --sample-seed 20261216` over a
+                   folder regenerated with `slipmap figures --fidelity quick --seed-base 10`: other seeds,
+                   other cells, so the classifier can be calibrated on it and still scored on the first.
 
 OUT/signals/cNN.csv.gz  `t_s,force_dyn`: the cell's own rows after its discard (no thinning, so the
                         stored series is exactly what the cell's label was computed on)
@@ -29,8 +36,8 @@ import random
 import sys
 
 CELLS_PER_FIGURE = 8      # cells sampled from each figure's ok cells, 32 in all ...
-MAX_SEED = 3              # ... among seeds 1-3 (the folder may hold more: the adaptive ensemble adds 4-5)
-SAMPLE_SEED = 20261215    # seed of the cell sample and of the id shuffle
+SEEDS = (1, 3)            # ... among seeds 1-3 by default (the adaptive ensemble adds 4-5 to a folder)
+SAMPLE_SEED = 20261215    # seed of the cell sample and of the id shuffle, by default
 SENSOR_PER_CYCLE = 10.0   # the sweeps' sensor: cutoff = 10 / expected cycle (key.rs SENSOR_BANDWIDTH)
 
 
@@ -68,8 +75,8 @@ def fmt_kc(kc):
     return "inf" if kc == "inf" else repr(float(kc))
 
 
-def pack(results, out):
-    rng = random.Random(SAMPLE_SEED)
+def pack(results, out, seeds=SEEDS, sample_seed=SAMPLE_SEED):
+    rng = random.Random(sample_seed)
     entries = []
     for fig in ("fig1", "fig2", "fig3", "fig4"):
         cells_dir = os.path.join(results, fig, "cells")
@@ -78,7 +85,7 @@ def pack(results, out):
             if not name.endswith(".json"):
                 continue
             j = json.load(open(os.path.join(cells_dir, name)))
-            if j.get("status") != "ok" or j["seed"] > MAX_SEED or not os.path.exists(os.path.join(cells_dir, j["hash"] + ".csv")):
+            if j.get("status") != "ok" or not seeds[0] <= j["seed"] <= seeds[1] or not os.path.exists(os.path.join(cells_dir, j["hash"] + ".csv")):
                 continue
             cells.append(j)
         # the newest engine only (a folder may hold cells of an older engine beside the current ones)
@@ -146,8 +153,22 @@ def plot(out):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 4 and sys.argv[1] == "pack":
-        pack(sys.argv[2], sys.argv[3])
+    if len(sys.argv) >= 4 and sys.argv[1] == "pack":
+        opts, rest = {"--seeds": None, "--sample-seed": None}, sys.argv[4:]
+        while rest:
+            if rest[0] not in opts or len(rest) < 2:
+                sys.exit(f"cell-gallery.py pack: unknown option or missing value at {rest[0]!r} (accepted: --seeds LO-HI, --sample-seed S)")
+            opts[rest[0]], rest = rest[1], rest[2:]
+        seeds, sample_seed = SEEDS, SAMPLE_SEED
+        try:
+            if opts["--seeds"] is not None:
+                lo, hi = (int(v) for v in opts["--seeds"].split("-"))
+                seeds = (lo, hi)
+            if opts["--sample-seed"] is not None:
+                sample_seed = int(opts["--sample-seed"])
+        except ValueError:
+            sys.exit(f"cell-gallery.py pack: --seeds wants LO-HI (e.g. 11-13), --sample-seed an integer; got {opts}")
+        pack(sys.argv[2], sys.argv[3], seeds, sample_seed)
     elif len(sys.argv) == 3 and sys.argv[1] == "plot":
         plot(sys.argv[2])
     else:
