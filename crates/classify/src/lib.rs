@@ -61,7 +61,16 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// times every interval) is undetermined; the confidence also asks each half of the record.
 /// 2.6: the cut-at-slips shape spread weights each cycle by its rise (a small cycle's normalised
 /// shape carries its noise: IV at unequal waits, defect c).
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.6";
+/// 2.7: steady sliding needs a noise floor below `steady_noise_level` of the mean force; a record
+/// with no slip above a noise that large is under-sampled (undetermined), not steady; the
+/// confidence is multiplied by the autocorrelation's margin (`Report::autocorrelation_margin`:
+/// near its threshold, a label resting on it is a coin toss); a ringdown into a loading ramp is
+/// one cycle (undetermined); main slips in bursts (`burst_cv`, `burst_gap`) count their bursts
+/// as cycles (fewer than `min_events` is undetermined; samples per cycle between bursts), when
+/// they are separate slip events (`burst_active`); steady needs a fluctuation below
+/// `steady_max_fluctuation` of the mean force; a slower cycle held 4–8 times lowers the
+/// confidence of a label read at the main slips' scale.
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.7";
 
 /// The paper's regions, steady sliding (no stick-slip), and the honest answer when the signal is
 /// too short or too coarsely sampled.
@@ -155,6 +164,19 @@ pub struct Thresholds {
     /// the force by more than this many times the p5–p95 spread of what the line leaves is one
     /// loading stage, shorter than a cycle: undetermined, not steady.
     pub steady_slip_to_noise: f64,
+    /// … and either steady test holds only while the raw noise floor is below this fraction of
+    /// |median force|: the noise's p5–p95 (3.3σ) then stays below the mean force, so the
+    /// fluctuation is "small compared with its mean" (LABELLING.md's steady). A force that varies
+    /// from one sample to the next by as much as its mean, with no drop above that, is no steady
+    /// sliding but a record whose variation the sampling does not resolve (a contact-spike train
+    /// at 2–5 samples per washboard period, gallery g03 and g09): undetermined, under-sampled.
+    pub steady_noise_level: f64,
+    /// … and with a noise below that, steady needs a fluctuation (p95 − p5 of the detrended,
+    /// denoised force over |median force|) below this: a spread as large as the mean force is not
+    /// "small compared with its mean" whatever the slips (a smooth decline with no slip detected,
+    /// simulated calibration gallery c40: 143 %, undetermined by eye). Such a record goes on to the
+    /// time judgement (too few slips: undetermined).
+    pub steady_max_fluctuation: f64,
     pub loading_trend: f64,
     /// Ringdown (steady): the envelopes of the quarters decay, the last below this fraction of
     /// the first ([`stationarity::is_ringdown`]).
@@ -167,6 +189,19 @@ pub struct Thresholds {
     /// … or (periodic last half) its correlation one period later is below this fraction of the
     /// last half's.
     pub stationary_correlation: f64,
+    /// Bursts (classifier 2.7): the main slips are clustered when the CV of their intervals is
+    /// above this (1 is a Poisson process's: more irregular than random means clustered) …
+    pub burst_cv: f64,
+    /// … and a burst is the slips less than this many median intervals apart: a record's cycles
+    /// are its bursts (the grains' force fluctuating through each slip of the cover, METHODS §7),
+    /// so fewer than `min_events` of them is too short for a time judgement …
+    pub burst_gap: f64,
+    /// … when the bursts are separate slip events: together (each from its first slip to its
+    /// last) they last less than this fraction of the span of the main slips, the rest being
+    /// loading. Slips filling more of the record are an intermittent activity whose own slips are
+    /// the events (irregular in time and shape, II by eye: simulated calibration gallery c13, c29,
+    /// c64, gallery g34).
+    pub burst_active: f64,
     /// Fewer samples per cycle than this: under-sampled.
     pub min_samples_per_cycle: f64,
     /// Judgements need at least this many main slips, cycles and periods.
@@ -220,11 +255,16 @@ impl Default for Thresholds {
             min_slip_samples: 2.0,
             steady_fluctuation: 0.02,
             steady_slip_to_noise: 6.0,
+            steady_noise_level: 0.3,
+            steady_max_fluctuation: 1.0,
             loading_trend: 5.0,
             ringdown_ratio: 1.0 / 3.0,
             stationary_envelope: 1.3,
             stationary_level: 0.25,
             stationary_correlation: 0.5,
+            burst_cv: 1.0,
+            burst_gap: 3.0,
+            burst_active: 0.5,
             min_samples_per_cycle: 8.0,
             min_events: 8,
             min_cycles: 6,
@@ -275,9 +315,12 @@ pub enum Judgement {
 pub struct Report {
     pub schema: &'static str,
     pub region: Region,
-    /// How often the label survives perturbations of what it depends on (0–1; README,
-    /// "Confidence"); 0 when undetermined.
+    /// How often the label survives perturbations of what it depends on, times
+    /// `autocorrelation_margin` (0–1; README, "Confidence"); 0 when undetermined.
     pub confidence: f64,
+    /// The probability that the autocorrelation at the period is on the side of its threshold the
+    /// label rests on (Fisher z over the periods held; 1 when the label does not rest on it).
+    pub autocorrelation_margin: f64,
     pub time: Judgement,
     pub shape: Judgement,
     pub curvature: Judgement,
@@ -323,6 +366,9 @@ pub struct Report {
     /// Steady-sliding tests: relative fluctuation, and median main slip over the raw noise floor.
     pub fluctuation: Compared,
     pub slip_to_noise: Compared,
+    /// Raw noise floor over |median force|: the steady tests hold only below its threshold
+    /// (classifier 2.7); above it a record with no slip over the noise is under-sampled.
+    pub noise_level: Compared,
     /// The linear trend's change over the record in p5–p95 spreads of what it leaves: above its
     /// threshold a record that looks steady is one loading stage (undetermined).
     pub loading_trend: Compared,
@@ -365,6 +411,9 @@ struct Measures {
     main: Vec<Event>,
     secondary: Vec<Event>,
     periodicity: Option<Periodicity>,
+    /// When not periodic: a period fitting at least `min_periods / 2` times (the signal's own
+    /// slower cycle, held too few times for a time judgement), if its autocorrelation passes.
+    slow: Option<Periodicity>,
     /// Intervals (samples) between main-slip peaks, grouped by `events_per_cycle` when cut.
     intervals: Vec<f64>,
     events_per_cycle: usize,
@@ -375,6 +424,8 @@ struct Measures {
     stages: Vec<StageFit>,
     fluctuation: f64,
     slip_to_noise: f64,
+    /// The raw noise floor over |median force|.
+    noise_level: f64,
     /// The linear trend's change over the p5–p95 spread of what it leaves.
     trend: f64,
     drops: Vec<f64>,
@@ -423,12 +474,46 @@ fn half_width(spc: Option<f64>, th: &Thresholds) -> usize {
 fn samples_per_cycle(periodicity: &Option<Periodicity>, main: &[Event], th: &Thresholds) -> Option<f64> {
     match periodicity {
         Some(p) if p.at_period > th.autocorrelation => Some(p.period),
-        _ if main.len() >= 3 => {
-            let iv: Vec<f64> = main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
-            Some(features::quantile(&iv, 0.5))
-        }
+        _ if main.len() >= 3 => match bursts(main, th) {
+            // Slips in bursts: a cycle is a burst (the slips inside one are not under-sampled cycles).
+            Some(b) if b.between.is_finite() => Some(b.between),
+            _ => {
+                let iv: Vec<f64> = main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
+                Some(features::quantile(&iv, 0.5))
+            }
+        },
         _ => None,
     }
+}
+
+/// Main slips that come in bursts: how many bursts, the CV of the slips' intervals, and the median
+/// interval between burst starts (samples; NaN with one burst).
+struct Bursts {
+    count: usize,
+    cv: f64,
+    between: f64,
+    /// The bursts' total duration (first to last slip of each) over the span of all main slips.
+    active: f64,
+}
+
+/// The main slips' bursts (see [`Thresholds::burst_cv`]): None when the slips are not clustered
+/// (interval CV at most `burst_cv`), fewer than three, or active over `burst_active` of their span.
+fn bursts(main: &[Event], th: &Thresholds) -> Option<Bursts> {
+    if main.len() < 3 {
+        return None;
+    }
+    let iv: Vec<f64> = main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
+    let cv = features::cv(&iv);
+    if !(cv > th.burst_cv) {
+        return None;
+    }
+    let gap = th.burst_gap * features::quantile(&iv, 0.5);
+    let starts: Vec<usize> = std::iter::once(main[0].peak).chain(main.windows(2).filter(|w| (w[1].peak - w[0].peak) as f64 > gap).map(|w| w[1].peak)).collect();
+    let between: Vec<f64> = starts.windows(2).map(|w| (w[1] - w[0]) as f64).collect();
+    let inside: f64 = main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).filter(|&d| d <= gap).sum();
+    let span = (main[main.len() - 1].peak - main[0].peak) as f64;
+    let active = inside / span;
+    (active < th.burst_active).then(|| Bursts { count: starts.len(), cv, between: features::quantile(&between, 0.5), active })
 }
 
 /// (p95 − p5 of the detrended signal) / |median force|: how much the force fluctuates relative to
@@ -479,6 +564,7 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
     // raw one (a filter may erase a coarsely sampled period): the stronger of the two.
     let periodicity = stronger(features::periodicity(&x, th.min_periods), raw_periodicity.clone());
     let folded = periodicity.as_ref().is_some_and(|q| q.at_period > th.autocorrelation);
+    let slow = if folded { None } else { features::periodicity(&x, th.min_periods / 2.0).filter(|q| q.at_period > th.autocorrelation) };
     let all_intervals: Vec<f64> = main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
     let (events_per_cycle, dists, intervals) = if let (true, Some(q)) = (folded, &periodicity) {
         let med = features::quantile(&all_intervals, 0.5);
@@ -494,9 +580,10 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
     let drops: Vec<f64> = main.iter().map(|e| x[e.peak] - x[e.trough]).collect();
     let (fluctuation, trend) = known.map_or_else(|| fluctuation_and_trend(&x, level, sigma), |k| (k.1, k.3));
     let slip_to_noise = features::quantile(&drops, 0.5) / sigma_raw;
+    let noise_level = if level != 0.0 { sigma_raw / level.abs() } else { f64::INFINITY };
     let slips: Vec<f64> = main.iter().filter_map(|e| features::slip_samples(&x, e)).collect();
     let slip_samples = features::quantile(&slips, 0.5);
-    Measures { x, half, sigma, spread, main, secondary, periodicity, intervals, events_per_cycle, dists, folded, stages, fluctuation, slip_to_noise, trend, drops, slip_samples }
+    Measures { x, half, sigma, spread, main, secondary, periodicity, slow, intervals, events_per_cycle, dists, folded, stages, fluctuation, slip_to_noise, noise_level, trend, drops, slip_samples }
 }
 
 /// Classify a uniformly sampled signal: the slips' direction first
@@ -524,13 +611,37 @@ fn classify_falling(signal: &ShearSignal, th: &Thresholds) -> Report {
     let mut st = stationarity::assess(&signal.values, th);
     // A trend with a decaying wiggle on it (a spring loading from rest) is one loading stage, not a
     // ringdown: the analysis below says so.
+    // A ringdown whose last quarter is a loading ramp (a trend above `loading_trend` spreads of
+    // what it leaves there) is a slip, its ringing, and the next stick stage still loading: one
+    // cycle, not steady sliding (classifier 2.7; the simulated calibration gallery's c07 and c10,
+    // undetermined by eye: "decaying ringing, then a smooth rising ramp with no further slip").
+    let mut ramp_after = None;
     if st.ringdown {
         let x1 = features::running_median(&signal.values, 1);
         let (_, trend) = fluctuation_and_trend(&x1, features::quantile(&x1, 0.5), features::noise_floor(&x1));
         if trend > th.loading_trend {
             st.ringdown = false;
             st.reason = format!("{}; but a trend of {trend:.0} spreads of what it leaves: one loading stage, not a ringdown", st.reason);
+        } else {
+            let tail = &x1[3 * n / 4..];
+            let (_, tail_trend) = fluctuation_and_trend(tail, features::quantile(tail, 0.5), features::noise_floor(tail));
+            ramp_after = (tail_trend > th.loading_trend).then_some(tail_trend);
         }
+    }
+    if let Some(tail_trend) = ramp_after {
+        let mut r = analyse(signal, th);
+        let u = Judgement::Undetermined;
+        (r.region, r.time, r.shape, r.curvature) = (Region::Undetermined, u, u, u);
+        (r.confidence, r.autocorrelation_margin) = (0.0, 1.0);
+        r.more_signal_needed = Some(th.min_events as f64);
+        r.finer_sampling_needed = None;
+        r.reason = format!(
+            "one cycle: a ringdown (the envelope decays quarter by quarter to {:.2} of the first's) into a loading ramp (the last quarter's trend changes the force by {tail_trend:.0}× the spread of what it leaves, above {}): a slip and the next stick stage, longer than the record",
+            st.envelope_ratio.unwrap_or(f64::NAN),
+            th.loading_trend
+        );
+        r.stationarity = st;
+        return r;
     }
     if st.ringdown {
         let mut r = analyse(signal, th);
@@ -543,6 +654,7 @@ fn classify_falling(signal: &ShearSignal, th: &Thresholds) -> Report {
         let u = Judgement::Undetermined;
         (r.region, r.time, r.shape, r.curvature) = (Region::Steady, u, u, u);
         r.confidence = (1 + again) as f64 / 3.0;
+        r.autocorrelation_margin = 1.0;
         r.more_signal_needed = None;
         r.finer_sampling_needed = None;
         r.reason = format!(
@@ -631,6 +743,11 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
         }
         (agree + same as f64 / BOOTSTRAP as f64) / (PERTURBATIONS.len() + 1) as f64
     };
+    // Near the autocorrelation's threshold the label is a coin toss the perturbations above do not
+    // see (none of them moves the autocorrelation much): the confidence is also the probability
+    // that the estimate is on the side the label took (classifier 2.8).
+    let margin = if d.region == Region::Undetermined { 1.0 } else { autocorrelation_margin(&base, &d, th) };
+    let confidence = confidence * margin;
 
     let curved_th = (th.curvature_bic, th.curvature_effect);
     let mut stages = base.stages.clone();
@@ -644,6 +761,7 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
         schema: SCHEMA,
         region: d.region,
         confidence,
+        autocorrelation_margin: margin,
         time: d.time,
         shape: d.shape,
         curvature: d.curvature,
@@ -677,6 +795,7 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
         slip_samples: Compared { passes: base.slip_samples >= th.min_slip_samples, ..Compared::above(base.slip_samples, th.min_slip_samples) },
         fluctuation: Compared::below(base.fluctuation, th.steady_fluctuation),
         slip_to_noise: Compared::below(base.slip_to_noise, th.steady_slip_to_noise),
+        noise_level: Compared::below(base.noise_level, th.steady_noise_level),
         loading_trend: Compared::above(base.trend, th.loading_trend),
         slip_direction: "falling",
         drop_cv: Compared::finite(features::cv(&base.drops)),
@@ -690,6 +809,53 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
             periodicity: base.periodicity,
         },
     }
+}
+
+/// For a label regular in time by its period (I, V): the probability that the autocorrelation at
+/// the period is above its threshold, from the number of periods N the record holds: Fisher's z,
+/// atanh(r) ± 1/√(N − 3) (each period one sample of the cycle-to-cycle correlation), so
+/// Φ((atanh r − atanh threshold) √(N − 3)). 1 for other labels, or with 4 periods or fewer. Times,
+/// when the record is not periodic, the probability that a slower cycle it holds 4–8 times is not
+/// real (see the body).
+fn autocorrelation_margin(m: &Measures, d: &Decision, th: &Thresholds) -> f64 {
+    let clamp = |r: f64| r.clamp(-0.999, 0.999);
+    // z of a correlation r estimated over `periods` periods against the threshold.
+    let z = |r: f64, periods: f64| (clamp(r).atanh() - clamp(th.autocorrelation).atanh()) * (periods - 3.0).sqrt();
+    // A slower cycle than the main slips, held fewer than `min_periods` times, whose autocorrelation
+    // passes: the record may be that cycle with the main slips as fluctuations on it (the grains'
+    // force at K_c = 10, 50 d/s: a 2 s oscillation under 0.1 s spikes, I by eye where the slips
+    // say II), a reading the record is too short to decide. The label at the slips' scale holds
+    // with the probability that the slower cycle's correlation is in truth below the threshold.
+    let slower = m.slow.as_ref().map_or(1.0, |q| {
+        let held = m.x.len() as f64 / q.period;
+        let median_interval = features::quantile(&m.main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect::<Vec<_>>(), 0.5);
+        if held < th.min_periods && held > 4.0 && median_interval < 0.5 * q.period {
+            normal_cdf(-z(q.at_period, held))
+        } else {
+            1.0
+        }
+    });
+    let Some(p) = m.periodicity.as_ref() else { return slower };
+    // Only a label regular in time by the period rests on the autocorrelation passing: below the
+    // threshold, the "period" of an irregular record is often the first bump of a correlation
+    // that never repeats, and how far below it sits says nothing about its timing.
+    if !(d.time == Judgement::Regular && m.folded) {
+        return slower;
+    }
+    let periods = m.x.len() as f64 / p.period;
+    if !(periods > 4.0) {
+        return slower;
+    }
+    slower * normal_cdf(z(p.at_period, periods).abs())
+}
+
+/// Φ(z), the standard normal distribution function (Abramowitz & Stegun 7.1.26, |error| < 1.5e-7).
+fn normal_cdf(z: f64) -> f64 {
+    let x = z.abs() / std::f64::consts::SQRT_2;
+    let t = 1.0 / (1.0 + 0.327_591_1 * x);
+    let poly = t * (0.254_829_592 + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let erf = 1.0 - poly * (-x * x).exp();
+    if z >= 0.0 { 0.5 * (1.0 + erf) } else { 0.5 * (1.0 - erf) }
 }
 
 /// The shape spread: the weighted mean of the cycles' distances (NaN without cycles).
@@ -718,7 +884,8 @@ struct Decision {
 /// The decision rules (README, "The analysis"), in order:
 /// - **steady** when the signal is not periodic and the force fluctuates by less than
 ///   `steady_fluctuation` of its median, or no slip at all was found, or the median
-///   main slip is below `steady_slip_to_noise` raw noise floors;
+///   main slip is below `steady_slip_to_noise` raw noise floors — but with a raw noise floor of
+///   `steady_noise_level` of the median force or more, under-sampled (undetermined) instead;
 /// - **under-sampled** (undetermined) when a cycle has fewer than `min_samples_per_cycle` samples;
 /// - time: regular if periodic (autocorrelation at the period above its threshold) or the CV of the
 ///   intervals between ≥ min_events main slips is below its threshold; irregular if there are
@@ -764,7 +931,46 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[(f64, f64)], stages: &[Stage
             None
         };
         if let Some(why) = why {
-            return out(Region::Steady, u, u, u, format!("steady sliding: {why}"));
+            // No slip above the noise, but a noise as large as the mean force is no steady
+            // sliding: what varies from one sample to the next is not resolved (a stick-slip of
+            // two or three samples per cycle would look the same). The fluctuation test cannot
+            // pass at such a noise level (its p5–p95 is several noise floors).
+            if m.noise_level >= th.steady_noise_level {
+                let mut d = out(
+                    Region::Undetermined,
+                    u,
+                    u,
+                    u,
+                    format!(
+                        "under-sampled or unresolved: {why}, but the noise floor is {:.0} % of the mean force (steady sliding only below {:.0} %): the force varies from one sample to the next as much as stick-slip would, a cycle of 2–3 samples would look the same",
+                        100.0 * m.noise_level,
+                        100.0 * th.steady_noise_level
+                    ),
+                );
+                // A cycle of two samples at most was seen: at least min_samples_per_cycle / 2 finer.
+                d.finer = Some(th.min_samples_per_cycle / 2.0);
+                return d;
+            }
+            if m.fluctuation < th.steady_max_fluctuation {
+                return out(Region::Steady, u, u, u, format!("steady sliding: {why}"));
+            }
+        }
+    }
+    // Slips in bursts, too few bursts: the record holds that many cycles, too few to judge.
+    if !periodic {
+        if let Some(b) = bursts(&m.main, th).filter(|b| b.count < th.min_events) {
+            let mut d = out(
+                Region::Undetermined,
+                u,
+                u,
+                u,
+                format!(
+                    "{n_events} main slips in {} burst(s) (interval CV {:.2}, above {}: clustered; a burst holds the slips less than {}× the median interval apart, and the bursts last {:.0} % of the slips' span, under {:.0} %: separate slip events): {} cycle(s), a time judgement needs {}",
+                    b.count, b.cv, th.burst_cv, th.burst_gap, 100.0 * b.active, 100.0 * th.burst_active, b.count, th.min_events
+                ),
+            );
+            d.more = Some(th.min_events as f64 / b.count as f64);
+            return d;
         }
     }
     if let Some(spc) = samples_per_cycle(&m.periodicity, &m.main, th) {

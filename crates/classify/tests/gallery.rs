@@ -24,24 +24,28 @@ fn labels() -> Vec<(String, Region, String)> {
     common::labels(&gallery())
 }
 
-/// The issue's target. It FAILS today (35 of 53, 66.0 %, classifier 2.4; README, "Gallery"), so it is not run by
+/// The issue's target. It FAILS today (37 of 53, 69.8 %, classifier 2.7; README, "Gallery"), so it is not run by
 /// default: `cargo test -p slipmap-classify --test gallery -- --ignored --nocapture`.
 #[test]
-#[ignore = "fails: 35 of 53 (66.0 %) agree; the target is 90 % (issue 11 item 8, README 'Gallery')"]
+#[ignore = "fails: 37 of 53 (69.8 %) agree; the target is 90 % (issue 11 item 8, README 'Gallery')"]
 fn the_classifier_agrees_with_the_labels_by_eye_on_at_least_90_percent_of_the_gallery() {
     let th = Thresholds::default();
     let labels = labels();
     assert!(labels.len() >= 40, "{} labels", labels.len());
-    let mut agree = 0;
-    println!("| id | by eye | classifier | confidence | classifier's reason |\n|---|---|---|---|---|");
+    let (mut agree, mut sure, mut sure_right) = (0, 0, 0);
+    println!("| id | by eye | classifier | confidence | autocorrelation margin | classifier's reason |\n|---|---|---|---|---|---|");
     for (id, eye, _) in &labels {
         let r = classify(&read(id), &th);
         let same = r.region == *eye;
         agree += usize::from(same);
-        println!("| {id} | {eye} | {}{} | {:.2} | {} |", r.region, if same { "" } else { " ✗" }, r.confidence, r.reason);
+        println!("| {id} | {eye} | {}{} | {:.2} | {:.2} | {} |", r.region, if same { "" } else { " ✗" }, r.confidence, r.autocorrelation_margin, r.reason);
+        if r.region != Region::Undetermined && r.confidence >= 0.9 {
+            sure += 1;
+            sure_right += usize::from(same);
+        }
     }
     let share = agree as f64 / labels.len() as f64;
-    println!("agreement: {agree} of {} ({:.1} %)", labels.len(), 100.0 * share);
+    println!("agreement: {agree} of {} ({:.1} %); at confidence >= 0.9: {sure_right} of {sure} agree", labels.len(), 100.0 * share);
     assert!(share >= 0.9, "agreement {agree} of {} ({:.1} %)", labels.len(), 100.0 * share);
 }
 

@@ -163,10 +163,10 @@ fn evaluation_accuracy_is_at_least_95_percent() {
     assert!(accuracy(&o) >= 0.95, "accuracy {:.3}", accuracy(&o));
 }
 
-/// Issue 11's target. It FAILS today (97.8 % overall, but IV 90 %; README, "Calibration and
+/// Issue 11's target. It FAILS today (97.7 % overall (classifier 2.7), but IV 90 %; README, "Calibration and
 /// evaluation"), so it is not run by default.
 #[test]
-#[ignore = "fails: IV 90 % (target 93 % in every region; overall 97.8 % against 97 %), issue 11 item 7"]
+#[ignore = "fails: IV 90 % (target 93 % in every region; overall 97.7 % against 97 %), issue 11 item 7"]
 fn evaluation_accuracy_is_at_least_97_percent_and_93_in_every_region() {
     let o = outcomes(EVALUATION, &Thresholds::default());
     for t in TRUTHS {
@@ -644,4 +644,43 @@ fn print_reliability(o: &[Outcome], title: &str) {
 fn reliability_of_the_diagnostic_families() {
     let seeds = if std::env::var("EVALUATION").is_ok() { EVALUATION } else { CALIBRATION };
     print_reliability(&diagnostic_outcomes(seeds, &Thresholds::default()), "diagnostic families");
+}
+
+/// The rounded-oscillation family (truth III, `families::rounded_oscillation`) on the calibration
+/// and the evaluation seeds: the labels given (a diagnostic of the gallery's III disagreements).
+#[test]
+#[ignore = "diagnostic: --ignored --nocapture"]
+fn rounded_oscillations_by_label() {
+    let th = Thresholds::default();
+    for (name, seeds) in [("calibration", CALIBRATION), ("evaluation", EVALUATION)] {
+        let got: Vec<(Region, f64, f64)> = seeds
+            .map(|s| classify(&families::rounded_oscillation(s).signal, &th))
+            .map(|r| (r.region, r.confidence, r.curved_fraction.value.unwrap_or(f64::NAN)))
+            .collect();
+        let mut counts = Vec::new();
+        for reg in Region::OUTCOMES.into_iter().chain([Region::Undetermined]) {
+            let of: Vec<_> = got.iter().filter(|g| g.0 == reg).collect();
+            if !of.is_empty() {
+                counts.push(format!("{reg} {} ({} at >= 0.9)", of.len(), of.iter().filter(|g| g.1 >= 0.9).count()));
+            }
+        }
+        let mut frac: Vec<f64> = got.iter().map(|g| g.2).filter(|f| f.is_finite()).collect();
+        frac.sort_by(f64::total_cmp);
+        println!("rounded oscillation, {name} seeds: {}; curved stick stages, median share {:.2}", counts.join(", "), slipmap_classify::features::quantile(&frac, 0.5));
+    }
+}
+
+/// Evaluation-seed signals of one truth not given it, with the reason (a diagnostic): DIAG_TRUTH=II.
+#[test]
+#[ignore = "diagnostic: DIAG_TRUTH=II --ignored --nocapture"]
+fn list_misclassified_evaluation_signals_of_one_truth() {
+    let Ok(t) = std::env::var("DIAG_TRUTH") else { return };
+    let truth = TRUTHS.into_iter().find(|r| r.name() == t).unwrap();
+    for seed in EVALUATION {
+        let l = generate(truth, seed);
+        let r = classify(&l.signal, &Thresholds::default());
+        if r.region != truth {
+            println!("{truth} seed {seed} [{}] -> {} ({:.2}): {}", l.family, r.region, r.confidence, r.reason);
+        }
+    }
 }

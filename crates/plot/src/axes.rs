@@ -79,6 +79,19 @@ pub fn column_axis(name: &str) -> String {
     }
 }
 
+/// The unit a column's name states, for a time column read from a file: slipmap's own `t_s`,
+/// any name ending in `_s` / `_ms` / `_us`, or holding `(s)` / `[s]` (and ms, µs likewise).
+/// None when the name says no unit (the file's own time unit, whatever it is).
+pub fn column_unit(name: &str) -> Option<&'static str> {
+    let lower = name.trim().to_ascii_lowercase();
+    for (unit, shown) in [("s", "s"), ("ms", "ms"), ("us", "µs"), ("µs", "µs")] {
+        if lower.ends_with(&format!("_{unit}")) || lower.contains(&format!("({unit})")) || lower.contains(&format!("[{unit}]")) {
+            return Some(shown);
+        }
+    }
+    None
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -116,6 +129,11 @@ mod tests {
     #[test]
     fn slipmap_columns_name_their_units() {
         assert_eq!(column_axis("t_s"), "time (s)");
+        assert_eq!(column_unit("t_s"), Some("s"));
+        assert_eq!(column_unit("time [ms]"), Some("ms"));
+        assert_eq!(column_unit("Time (s)"), Some("s"));
+        assert_eq!(column_unit("t"), None);
+        assert_eq!(column_unit("column 1"), None);
         assert_eq!(column_axis("f_res_dyn"), "force (dyn)");
         assert_eq!(column_axis("Kraft"), "Kraft");
     }

@@ -91,7 +91,7 @@ pub fn plot_classified(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, 
         (Some(p), _) => (
             &p.acf,
             p.lag_step,
-            format!("autocorrelation: {:.2} at the period {:.4} ({}), above {} is regular", p.at_period, p.period * sig.dt, time_axis, r.autocorrelation.threshold),
+            format!("autocorrelation: {:.2} at the period {:.4} {}, above {} is regular", p.at_period, p.period * sig.dt, time_unit_words(axes.0), r.autocorrelation.threshold),
             Some(p.period * sig.dt),
         ),
         (None, Some(np)) if !np.acf.is_empty() => (&np.acf, np.lag_step, format!("autocorrelation: no period, {}", np.why), None),
@@ -122,4 +122,12 @@ pub fn plot_classified(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, 
     draw_legend(&bottom_key, &key, 60)?;
     root.present()?;
     Ok(())
+}
+
+/// A period's unit from the time column's name: "s" for `t_s`, else "(in the unit of `t`)".
+pub fn time_unit_words(time_column: &str) -> String {
+    match crate::axes::column_unit(time_column) {
+        Some(u) => u.to_string(),
+        None => format!("(in the unit of {time_column})"),
+    }
 }

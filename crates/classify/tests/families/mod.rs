@@ -593,3 +593,39 @@ pub fn modulated_oscillation(seed: u64) -> Labelled {
     let v = finish(&mut rng, v, amp, per);
     Labelled { signal: ShearSignal { t0: 0.0, dt: time_unit / per, values: v }, family: "V fast oscillation, slowly varying amplitude" }
 }
+
+/// Smooth, rounded stick-slip at irregular waits (truth III: "smooth but irregular in time … the
+/// stick and the slip stages are curved"): each cycle rises as a raised cosine from its trough to
+/// its peak and falls as one (the slip 30–50 % of the cycle), at log-normal waits (spread
+/// 0.15–0.5, so some records are nearly periodic), the drop following the wait as a spring's
+/// does; 20–60 cycles of 30–300 samples. What the gallery's spring forces at K_c = 1–10,
+/// 2–20 d/s look like (g19, g27, g39, g43: III by eye; classifier 2.6 says I, IV or V). A
+/// diagnostic family (classifier 2.7): its stick stage between the 10 % and 90 % levels of its
+/// rise is nearly a line (a half cosine departs from its line by 2.5 % of the rise there, against
+/// the curvature test's 8 %), so the curvature the eye sees is in the rounded turns the fit
+/// leaves out.
+pub fn rounded_oscillation(seed: u64) -> Labelled {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x51A7_E3C9_0B1D_2F47) ^ 0x0c_0ffe_e111);
+    let amp = 10f64.powf(rng.gen_range(-3.0..3.0));
+    let time_unit = 10f64.powf(rng.gen_range(-3.0..2.0));
+    let per = rng.gen_range(30.0..300.0);
+    let cycles = rng.gen_range(20..60);
+    let spread = rng.gen_range(0.15..0.5);
+    let slip_frac = rng.gen_range(0.3..0.5);
+    let mut v = Vec::new();
+    for _ in 0..cycles {
+        let f = lognormal(&mut rng, spread);
+        let len = ((per * f) as usize).max(12);
+        let slip = ((len as f64 * slip_frac) as usize).max(4);
+        let stick = len - slip;
+        let a = amp * f.sqrt();
+        for k in 0..stick {
+            v.push(a * 0.5 * (1.0 - (PI * k as f64 / stick as f64).cos()));
+        }
+        for k in 0..slip {
+            v.push(a * 0.5 * (1.0 + (PI * k as f64 / slip as f64).cos()));
+        }
+    }
+    let v = finish(&mut rng, v, amp, per);
+    Labelled { signal: ShearSignal { t0: 0.0, dt: time_unit / per, values: v }, family: "III rounded oscillation, irregular waits" }
+}

@@ -214,7 +214,8 @@ fn classify_one(file: &Path, shown: &str, opts: &ReadOptions, a: &ClassifyArgs, 
     } else if batch {
         say!(words, "{shown}: region {} (confidence {:.2}): {}", report.region, report.confidence, report.reason)?;
     } else {
-        words.say(format_args!("{}", summary(Path::new(shown), &report)))?;
+        let time_name = loaded.format.as_ref().map_or_else(|| "t".to_string(), |f| f.time.name.clone().unwrap_or_else(|| format!("column {}", f.time.index)));
+        words.say(format_args!("{}", summary(Path::new(shown), &report, &slipmap_plot::signal::time_unit_words(&time_name))))?;
         say!(words, "  read:      {read_as}")?;
         if loaded.missing_filled > 0 {
             say!(words, "  note: {} missing (NaN) force value(s) interpolated", loaded.missing_filled)?;
@@ -237,7 +238,9 @@ fn classify_one(file: &Path, shown: &str, opts: &ReadOptions, a: &ClassifyArgs, 
     Ok((report, loaded))
 }
 
-fn summary(file: &Path, r: &Report) -> String {
+/// The summary `slipmap classify FILE` prints; `time_unit` is the period's unit as the time
+/// column names it ("s" for `t_s`).
+fn summary(file: &Path, r: &Report, time_unit: &str) -> String {
     let j = |c: &slipmap_classify::Compared| match c.value {
         Some(v) => format!("{v:.3} ({} {} {:.3})", if c.passes { "passes," } else { "fails," }, c.passes_when, c.threshold),
         None => "not computed".to_string(),
@@ -251,7 +254,7 @@ fn summary(file: &Path, r: &Report) -> String {
         s += &format!("  needs sampling about {m:.1}× finer for a judgement\n");
     }
     let period = match (r.period, r.period_method) {
-        (Some(p), Some(how)) => format!("period {p:.4} (time unit) by {how}"),
+        (Some(p), Some(how)) => format!("period {p:.4} {time_unit} by {how}"),
         _ => "no period".to_string(),
     };
     s += &format!("  time:      {:?}; {period}; autocorrelation {}; interval CV {}\n", r.time, j(&r.autocorrelation), j(&r.interval_cv));
