@@ -70,7 +70,9 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// they are separate slip events (`burst_active`); steady needs a fluctuation below
 /// `steady_max_fluctuation` of the mean force; a slower cycle held 4–8 times lowers the
 /// confidence of a label read at the main slips' scale.
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.7";
+/// 2.8: a ringdown is an oscillation: its first half has a period (a shrinking envelope of
+/// irregular bursts is not steady sliding).
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.8";
 
 /// The paper's regions, steady sliding (no stick-slip), and the honest answer when the signal is
 /// too short or too coarsely sampled.
@@ -619,9 +621,17 @@ fn classify_falling(signal: &ShearSignal, th: &Thresholds) -> Report {
     if st.ringdown {
         let x1 = features::running_median(&signal.values, 1);
         let (_, trend) = fluctuation_and_trend(&x1, features::quantile(&x1, 0.5), features::noise_floor(&x1));
+        // A ringdown is an oscillation dying away: its first half, where the oscillation is large,
+        // has a period (autocorrelation above its threshold at a lag fitting min_periods / 4 times
+        // in it). Irregular bursts whose envelope happens to shrink are not one (the grains' force
+        // of simulated calibration gallery c05, c51, II by eye; classifier 2.7).
+        let oscillates = features::periodicity(&x1[..n / 2], th.min_periods / 2.0).is_some_and(|p| p.at_period > th.autocorrelation);
         if trend > th.loading_trend {
             st.ringdown = false;
             st.reason = format!("{}; but a trend of {trend:.0} spreads of what it leaves: one loading stage, not a ringdown", st.reason);
+        } else if !oscillates {
+            st.ringdown = false;
+            st.reason = format!("{}; but its first half has no period: a shrinking envelope, not an oscillation dying away", st.reason);
         } else {
             let tail = &x1[3 * n / 4..];
             let (_, tail_trend) = fluctuation_and_trend(tail, features::quantile(tail, 0.5), features::noise_floor(tail));

@@ -73,8 +73,8 @@ fn sure_right(rows: &[Row], sure: f64, confidence: impl Fn(&Report) -> f64) -> (
 
 /// Prints the table and the summaries; asserts what the confidence promises on these simulated
 /// signals (README, "Simulated calibration gallery"): of the labels given at confidence ≥ 0.9, at
-/// least 4 in 5 agree with the eye (classifier 2.7: 14 of 17; 2.6, the cells' stored labels: 15
-/// of 28). It is less than the synthetic families' 19 in 20: on the figures' signals a sure label
+/// least 4 in 5 agree with the eye (classifier 2.8: 15 of 18; 2.7: 14 of 17; 2.6, the cells'
+/// stored labels: 15 of 28). It is less than the synthetic families' 19 in 20: on the figures' signals a sure label
 /// is right four times in five, not nineteen in twenty.
 #[test]
 fn simulated_calibration_gallery_agreement_and_the_reliability_of_sure_labels() {
