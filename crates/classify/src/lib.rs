@@ -639,41 +639,26 @@ fn classify_falling(signal: &ShearSignal, th: &Thresholds) -> Report {
         }
     }
     if let Some(tail_trend) = ramp_after {
-        let mut r = analyse(signal, th);
-        let u = Judgement::Undetermined;
-        (r.region, r.time, r.shape, r.curvature) = (Region::Undetermined, u, u, u);
-        (r.confidence, r.autocorrelation_margin) = (0.0, 1.0);
-        r.more_signal_needed = Some(th.min_events as f64);
-        r.finer_sampling_needed = None;
-        r.reason = format!(
+        let reason = format!(
             "one cycle: a ringdown (the envelope decays quarter by quarter to {:.2} of the first's) into a loading ramp (the last quarter's trend changes the force by {tail_trend:.0}× the spread of what it leaves, above {}): a slip and the next stick stage, longer than the record",
             st.envelope_ratio.unwrap_or(f64::NAN),
             th.loading_trend
         );
-        r.stationarity = st;
-        return r;
+        return decided_by_stationarity(signal, th, st, Region::Undetermined, 0.0, Some(th.min_events as f64), reason);
     }
     if st.ringdown {
-        let mut r = analyse(signal, th);
         // The confidence: the ringdown test again without the first, or the last, tenth.
         let tenth = n / 10;
         let again = [&signal.values[tenth..], &signal.values[..n - tenth]]
             .iter()
             .filter(|v| stationarity::assess(v, th).ringdown)
             .count();
-        let u = Judgement::Undetermined;
-        (r.region, r.time, r.shape, r.curvature) = (Region::Steady, u, u, u);
-        r.confidence = (1 + again) as f64 / 3.0;
-        r.autocorrelation_margin = 1.0;
-        r.more_signal_needed = None;
-        r.finer_sampling_needed = None;
-        r.reason = format!(
+        let reason = format!(
             "steady sliding: a ringdown, the fluctuation's envelope decays quarter by quarter to {:.2} of the first's (below {:.2})",
             st.envelope_ratio.unwrap_or(f64::NAN),
             th.ringdown_ratio
         );
-        r.stationarity = st;
-        return r;
+        return decided_by_stationarity(signal, th, st, Region::Steady, (1 + again) as f64 / 3.0, None, reason);
     }
     if st.dropped_samples == 0 {
         let mut r = analyse(signal, th);
@@ -697,6 +682,20 @@ fn classify_falling(signal: &ShearSignal, th: &Thresholds) -> Report {
         (s.start, s.end) = (s.start + a, s.end + a);
     }
     r.reason = format!("{} (after a start transient: the first {:.0} % dropped)", r.reason, 100.0 * a as f64 / n as f64);
+    r.stationarity = st;
+    r
+}
+
+/// The analysis of `signal` with the outcome the stationarity check decided (a ringdown: steady;
+/// a ringdown into a loading ramp: undetermined): the judgements undetermined, no autocorrelation
+/// margin, the given confidence, reason and signal needed.
+fn decided_by_stationarity(signal: &ShearSignal, th: &Thresholds, st: stationarity::Stationarity, region: Region, confidence: f64, more: Option<f64>, reason: String) -> Report {
+    let mut r = analyse(signal, th);
+    let u = Judgement::Undetermined;
+    (r.region, r.time, r.shape, r.curvature) = (region, u, u, u);
+    (r.confidence, r.autocorrelation_margin) = (confidence, 1.0);
+    (r.more_signal_needed, r.finer_sampling_needed) = (more, None);
+    r.reason = reason;
     r.stationarity = st;
     r
 }
