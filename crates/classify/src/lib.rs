@@ -72,7 +72,33 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// confidence of a label read at the main slips' scale.
 /// 2.8: a ringdown is an oscillation: its first half has a period (a shrinking envelope of
 /// irregular bursts is not steady sliding).
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.8";
+/// 2.9: the confidence is calibrated on simulated signals ([`calibrated_confidence`]): the
+/// stability (2.8's confidence, now `Report::stability`) mapped, by how much of the perturbed
+/// analyses dissent, to the share of labels right on the by-eye simulated galleries. No label
+/// changes; only the confidence.
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.9";
+
+/// The calibration of the confidence on simulated signals (classifier 2.9; README, "Confidence"):
+/// (largest dissent, confidence). The dissent is `1 − stability`, the share of the analyses (10
+/// perturbations and the bootstrap, the margin folded in) that do not give the label. Three kinds
+/// of evidence, fixed before the fit: unanimous (less than half of one of the 11 analyses
+/// dissents), one to four analyses dissent, more. Each kind's confidence is the share of its labels
+/// that agree with the eye on the union of the two simulated calibration galleries (tests/gallery
+/// and tests/simcal, classifier 2.8's labels and stabilities): 28 of 29, 27 of 48, 5 of 19. Fitted
+/// on one gallery and scored on the other, the unanimous labels are right 12 of 13 (fit on the
+/// gallery, 16 of 16) and 16 of 16 (fit on simcal, 12 of 13). On the synthetic families the two
+/// lower kinds are right more often than they say (the map is conservative there).
+pub const CONFIDENCE_CALIBRATION: [(f64, f64); 3] = [(0.5 / 11.0, 28.0 / 29.0), (4.5 / 11.0, 27.0 / 48.0), (1.0, 5.0 / 19.0)];
+
+/// The confidence of a determined label of stability `stability` (0–1): its evidence kind's
+/// share of labels right on simulated signals ([`CONFIDENCE_CALIBRATION`]). 0 stays 0.
+pub fn calibrated_confidence(stability: f64) -> f64 {
+    if !(stability > 0.0) {
+        return 0.0;
+    }
+    let dissent = 1.0 - stability.min(1.0);
+    CONFIDENCE_CALIBRATION.iter().find(|(most, _)| dissent <= *most).map_or(CONFIDENCE_CALIBRATION[2].1, |k| k.1)
+}
 
 /// The paper's regions, steady sliding (no stick-slip), and the honest answer when the signal is
 /// too short or too coarsely sampled.
@@ -317,9 +343,12 @@ pub enum Judgement {
 pub struct Report {
     pub schema: &'static str,
     pub region: Region,
-    /// How often the label survives perturbations of what it depends on, times
-    /// `autocorrelation_margin` (0–1; README, "Confidence"); 0 when undetermined.
+    /// The share of labels like this one (by `stability`'s evidence kind) that are right on
+    /// simulated signals ([`calibrated_confidence`]; README, "Confidence"); 0 when undetermined.
     pub confidence: f64,
+    /// How often the label survives perturbations of what it depends on, times
+    /// `autocorrelation_margin` (0–1; classifier 2.8's confidence); 0 when undetermined.
+    pub stability: f64,
     /// The probability that the autocorrelation at the period is on the side of its threshold the
     /// label rests on (Fisher z over the periods held; 1 when the label does not rest on it).
     pub autocorrelation_margin: f64,
@@ -593,6 +622,13 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
 /// below sees slow loading and fast slips), then the stationarity check ([`stationarity`]): a
 /// ringdown is steady sliding, a start transient is dropped; then the analysis of what remains.
 pub fn classify(signal: &ShearSignal, th: &Thresholds) -> Report {
+    let mut r = classify_by_direction(signal, th);
+    (r.stability, r.confidence) = (r.confidence, calibrated_confidence(r.confidence));
+    r
+}
+
+/// [`classify`] before the calibration of the confidence (`confidence` holds the stability).
+fn classify_by_direction(signal: &ShearSignal, th: &Thresholds) -> Report {
     if features::increment_skewness(&signal.values) <= 0.0 {
         return classify_falling(signal, th);
     }
@@ -770,6 +806,7 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
         schema: SCHEMA,
         region: d.region,
         confidence,
+        stability: confidence,
         autocorrelation_margin: margin,
         time: d.time,
         shape: d.shape,

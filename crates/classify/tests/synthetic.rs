@@ -336,8 +336,15 @@ fn streaming_gives_the_batch_answer_and_settles() {
         assert!(!st.history().is_empty());
         // A record that starts with a transient shows its stationary label only in the last
         // evaluations (its earlier prefixes are mostly transient), so it need not have settled.
+        // Since classifier 2.9 a prefix whose label one to four perturbed analyses dissent from is
+        // not sure (confidence 0.56, calibrated on simulated signals), so a sure batch label has
+        // settled when the two evaluations before the last were sure of it too (V seed 11's
+        // prefixes of 500-781 samples are not: it settles later than it did with 2.8).
         if batch.region == region && batch.confidence >= 0.9 && batch.stationarity.dropped_samples == 0 {
-            assert_eq!(st.settled(), Some(region), "{region} [{}]: history {:?}", l.family, st.history());
+            let h = st.history();
+            let before_sure = h.len() >= 3 && h[h.len() - 3..h.len() - 1].iter().all(|e| e.1 == region && e.2 >= slipmap_classify::SURE_CONFIDENCE);
+            assert_eq!(h.last().map(|e| (e.1, e.2)), Some((batch.region, batch.confidence)), "{region}: the last evaluation is the batch's");
+            assert_eq!(st.settled(), before_sure.then_some(region), "{region} [{}]: history {:?}", l.family, h);
         }
         // `held` measures the trailing run of sure, agreeing evaluations.
         let h = st.history();
