@@ -2,6 +2,7 @@
 //! seeds, the calibration search on the calibration seeds, the reliability of the confidence,
 //! scale invariance, too-short records and the streaming form.
 
+mod common;
 mod families;
 
 use families::{generate, TRUTHS};
@@ -412,22 +413,37 @@ fn list_misclassified_calibration_signals() {
     }
 }
 
+/// The two simulated calibration galleries (tests/gallery, tests/simcal) as outcomes, the label by
+/// eye as the truth (the set the confidence is calibrated on, classifier 2.9).
+fn simulated_outcomes(th: &Thresholds) -> Vec<Outcome> {
+    let mut o = Vec::new();
+    for set in ["gallery", "simcal"] {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join(set);
+        for (id, eye, _) in common::labels(&dir) {
+            let r = classify(&common::read(&dir, &id), th);
+            o.push(Outcome { truth: eye, got: r.region, confidence: r.confidence, family: set, seed: 0 });
+        }
+    }
+    o
+}
+
 /// Draws the reliability plot of the README (docs/reliability.png): stated confidence (bins of
-/// 0.1) against the observed accuracy on the evaluation set, with the number of labels per bin.
+/// 0.1) against the observed accuracy on the evaluation set and on the simulated calibration
+/// galleries (agreement with the eye), with the number of labels per bin.
 #[test]
 #[ignore = "writes crates/classify/docs/reliability.png; run with --ignored"]
 fn draw_reliability_plot() {
     use plotters::prelude::*;
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../../plot/assets/DejaVuSans.ttf"));
     let o = outcomes(EVALUATION, &Thresholds::default());
-    let bins = reliability(&o);
+    let sim = simulated_outcomes(&Thresholds::default());
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("reliability.png");
     let root = BitMapBackend::new(&path, (700, 600)).into_drawing_area();
     root.fill(&WHITE).unwrap();
     let mut c = ChartBuilder::on(&root)
-        .caption("Confidence against accuracy (evaluation set, 600 signals)", ("sans-serif", 20))
+        .caption(format!("Confidence against accuracy (classifier {})", slipmap_classify::CLASSIFIER_VERSION.trim_start_matches("slipmap-classify/")), ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(55)
@@ -438,13 +454,15 @@ fn draw_reliability_plot() {
         .unwrap()
         .label("perfect calibration")
         .legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], BLACK.mix(0.5)));
-    let pts: Vec<(f64, f64, usize)> = bins.iter().filter(|b| b.1 > 0).map(|&(lo, n, right)| (lo + 0.05, right as f64 / n as f64, n)).collect();
-    c.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), BLUE.stroke_width(2))).unwrap();
-    c.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 5, BLUE.filled())))
-        .unwrap()
-        .label("labels in the bin (count beside)")
-        .legend(|(a, b)| Circle::new((a + 10, b), 5, BLUE.filled()));
-    c.draw_series(pts.iter().map(|p| Text::new(format!("{}", p.2), (p.0 - 0.03, (p.1 - 0.06).max(0.02)), ("sans-serif", 14)))).unwrap();
+    for (outcomes, colour, name) in [(&o, BLUE, "synthetic families, evaluation set (600 signals)"), (&sim, RED, "simulated galleries by eye (gallery + simcal, 140; fitted on)")] {
+        let pts: Vec<(f64, f64, usize)> = reliability(outcomes).iter().filter(|b| b.1 > 0).map(|&(lo, n, right)| (lo + 0.05, right as f64 / n as f64, n)).collect();
+        c.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), colour.stroke_width(2))).unwrap();
+        c.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 5, colour.filled())))
+            .unwrap()
+            .label(format!("{name}: labels in the bin beside"))
+            .legend(move |(a, b)| Circle::new((a + 10, b), 5, colour.filled()));
+        c.draw_series(pts.iter().map(|p| Text::new(format!("{}", p.2), (p.0 + 0.015, (p.1 - 0.05).max(0.02)), ("sans-serif", 14).into_font().color(&colour)))).unwrap();
+    }
     c.configure_series_labels().position(SeriesLabelPosition::UpperLeft).background_style(WHITE.mix(0.9)).border_style(BLACK).label_font(("sans-serif", 14)).draw().unwrap();
     root.present().unwrap();
     println!("wrote {}", path.display());

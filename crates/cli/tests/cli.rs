@@ -383,7 +383,7 @@ fn classify_takes_many_files_writes_a_table_and_exits_with_the_worst_code() {
     let rows: Vec<&str> = t.lines().collect();
     assert_eq!(rows.len(), 4, "{t}");
     assert!(rows[0].starts_with("file,region,confidence,"));
-    assert!(rows[1].contains(",V,1.000,") && rows[1].ends_with(",t,f,"), "{t}");
+    assert!(rows[1].contains(",V,0.966,") && rows[1].ends_with(",t,f,"), "{t}");
     assert!(rows[2].contains("at least 64"), "{t}");
     // All readable: exit 0, one summary line each.
     let o = slipmap(&["classify", good.to_str().unwrap(), good.to_str().unwrap()]);
