@@ -420,10 +420,15 @@ fn accuracy_replots_from_its_json_without_running() {
     assert!(t.elapsed().as_secs_f64() < 30.0, "a replot runs no simulation");
     assert!(std::fs::metadata(dir.join("accuracy.png")).unwrap().len() > 20_000);
     assert!(!dir.join("accuracy.md").exists(), "a replot writes only the picture");
-    std::fs::write(dir.join("accuracy.json"), "{\"points\": 3}").unwrap();
+    std::fs::write(dir.join("accuracy.json"), "{\"schema\": \"slipmap-accuracy/2\", \"points\": 3}").unwrap();
     let o = slipmap(&["accuracy", "--replot", "--out", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("accuracy.json: `points`"), "{}", stderr(&o));
+    // A study of the single-run era (schema 1) is named, not misread.
+    std::fs::write(dir.join("accuracy.json"), "{\"schema\": \"slipmap-accuracy/1\", \"points\": []}").unwrap();
+    let o = slipmap(&["accuracy", "--replot", "--out", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("this slipmap reads slipmap-accuracy/2"), "{}", stderr(&o));
 }
 
 /// frames.xyz, as (step, rows of numbers after the species, species).

@@ -7,22 +7,29 @@ use slipmap_studies::stopping::RunSummary;
 
 use crate::PlotError;
 
-/// `accuracy.png`: error against wall time, log-log, one panel per knob, defaults marked.
+/// `accuracy.png`, a 3 × 3 grid: one panel per knob (the error of the ensemble mean of μ_eff against
+/// wall time, log-log, with its 95 % interval as a bar; a hollow dot where the interval reaches 0,
+/// i.e. the ensemble does not resolve the error), the dt divergence (deterministic, over the first
+/// tenth of a cycle and over one cycle), the share of each setting's seeds that give the reference
+/// majority's label (one panel per cell), and the legend.
 pub fn accuracy_png(points: &[Point], path: &std::path::Path) -> Result<(), PlotError> {
-    use crate::axes::{draw_legend, log_ticks, tick_label, Mark};
+    use crate::axes::{draw_legend, linear_tick_label, log_ticks, tick_label, Mark};
     use crate::drawing_error as e;
     use plotters::coord::combinators::BindKeyPoints;
     crate::font();
-    let root = BitMapBackend::new(path, (1500, 900)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1500, 1350)).into_drawing_area();
     root.fill(&WHITE).map_err(e)?;
-    let panels = root.split_evenly((2, 3));
+    let panels = root.split_evenly((3, 3));
     let colours = [RGBColor(0, 90, 180), RGBColor(200, 60, 0)];
+    let floor = 1e-4;
+    let span = |pts: &[&Point]| {
+        let (lo, hi) = pts.iter().filter(|p| p.wall_s > 0.0).fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.wall_s), b.max(p.wall_s)));
+        if lo.is_finite() && hi > 0.0 { (lo / 1.5, hi * 1.5) } else { (0.1, 10.0) }
+    };
     for (panel, knob) in panels.iter().zip(KNOBS.iter()) {
         let pts: Vec<&Point> =
             points.iter().filter(|p| p.knob == knob.name && p.setting != knob.reference && p.seeds > 0).collect();
-        let floor = 1e-4;
-        let (wmin, wmax) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.wall_s), b.max(p.wall_s)));
-        let (wmin, wmax) = if wmin.is_finite() && wmax > 0.0 { (wmin / 1.5, wmax * 1.5) } else { (0.1, 10.0) };
+        let (wmin, wmax) = span(&pts);
         // Ticks chosen here: a range inside one decade got no labels at all from plotters.
         let mut chart = ChartBuilder::on(panel)
             .caption(format!("{} (reference {})", knob.name, knob.reference), ("sans-serif", 17))
@@ -31,54 +38,137 @@ pub fn accuracy_png(points: &[Point], path: &std::path::Path) -> Result<(), Plot
             .y_label_area_size(55)
             .build_cartesian_2d(
                 (wmin..wmax).log_scale().with_key_points(log_ticks(wmin, wmax)),
-                (floor..2.0f64).log_scale().with_key_points(vec![1e-4, 1e-3, 0.01, 0.1, 1.0]),
+                (floor..20.0f64).log_scale().with_key_points(vec![1e-4, 1e-3, 0.01, 0.1, 1.0, 10.0]),
             )
             .map_err(e)?;
         chart
             .configure_mesh()
             .x_desc("wall time of one run (s)")
-            .y_desc("|Δμ_eff| / μ_eff")
+            .y_desc("ensemble mean: |Δμ_eff| / μ_eff")
             .x_label_formatter(&tick_label)
             .y_label_formatter(&|v| if *v <= 1e-4 { "≤ 1e-4".into() } else { tick_label(v) })
             .label_style(("sans-serif", 12))
             .draw()
             .map_err(e)?;
         for (c, (cell, _, _)) in PROBE_CELLS.iter().enumerate() {
-            // The seed-to-seed floor of this cell, dashed.
-            if let Some(f) = points.iter().find(|p| p.knob == SEED_FLOOR && p.cell == *cell) {
-                let y = f.mu_eff_error.max(floor);
-                chart.draw_series(DashedLineSeries::new(vec![(wmin, y), (wmax, y)], 6, 4, colours[c].stroke_width(1))).map_err(e)?;
-            }
             let mut series: Vec<&&Point> = pts.iter().filter(|p| p.cell == *cell).collect();
             series.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
-            let xy: Vec<(f64, f64)> = series.iter().map(|p| (p.wall_s, p.mu_eff_error.max(floor))).collect();
             let col = colours[c];
-            chart.draw_series(LineSeries::new(xy.clone(), col.stroke_width(2))).map_err(e)?;
+            // A small sideways offset per cell, so the two cells' bars do not hide each other.
+            let shift = if c == 0 { 0.97 } else { 1.03 };
+            let xy: Vec<(f64, f64)> = series.iter().map(|p| (p.wall_s * shift, p.mu_eff_error.max(floor))).collect();
+            chart.draw_series(LineSeries::new(xy, col.stroke_width(2))).map_err(e)?;
             for p in &series {
-                let at = (p.wall_s, p.mu_eff_error.max(floor));
-                let size = if p.is_default { 8 } else { 4 };
-                chart.draw_series(std::iter::once(Circle::new(at, size, col.filled()))).map_err(e)?;
-                chart
-                    .draw_series(std::iter::once(Text::new(
-                        if p.is_default && knob.name == "dt_fraction" { format!("{} = quick, full", p.setting) } else { format!("{}", p.setting) },
-                        at,
-                        ("sans-serif", 11),
-                    )))
-                    .map_err(e)?;
+                let x = p.wall_s * shift;
+                let at = (x, p.mu_eff_error.max(floor));
+                if p.mu_eff_ci.is_finite() {
+                    let (lo, hi) = ((p.mu_eff_error - p.mu_eff_ci).max(floor), (p.mu_eff_error + p.mu_eff_ci).max(floor));
+                    chart.draw_series(std::iter::once(PathElement::new(vec![(x, lo), (x, hi)], col.stroke_width(1)))).map_err(e)?;
+                }
+                let size = if p.is_default { 8 } else { 5 };
+                let resolved = p.mu_eff_ci.is_finite() && p.mu_eff_error - p.mu_eff_ci > 0.0;
+                let style = if resolved { col.filled() } else { WHITE.filled() };
+                chart.draw_series(std::iter::once(Circle::new(at, size, style))).map_err(e)?;
+                chart.draw_series(std::iter::once(Circle::new(at, size, col.stroke_width(2)))).map_err(e)?;
+                let label = if p.is_default && knob.name == "dt_fraction" { format!("{} = quick, full", p.setting) } else { format!("{}", p.setting) };
+                chart.draw_series(std::iter::once(Text::new(label, (x * 1.04, p.mu_eff_error.max(floor) * 1.15), ("sans-serif", 11)))).map_err(e)?;
             }
         }
     }
-    // One legend for all panels, in the sixth (empty) one: none covers data.
-    if let Some(key) = panels.get(KNOBS.len()) {
-        let mut entries = Vec::new();
+    // The dt divergence: deterministic, falls as dt² while the trajectories stay close.
+    let dt_knob = &KNOBS[0];
+    let div: Vec<&Point> = points
+        .iter()
+        .filter(|p| p.knob == dt_knob.name && p.setting != dt_knob.reference && p.divergence.iter().any(|d| d.is_finite()))
+        .collect();
+    {
+        let vals: Vec<f64> = div.iter().flat_map(|p| p.divergence.iter().cloned()).filter(|d| d.is_finite() && *d > 0.0).collect();
+        let (lo, hi) = vals.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        let (lo, hi) = if lo.is_finite() { (lo / 3.0, hi * 3.0) } else { (1e-6, 1.0) };
+        let (x0, x1) = (15.0f64, 150.0f64);
+        let mut chart = ChartBuilder::on(&panels[5])
+            .caption("dt: divergence from t_c/200, same packing", ("sans-serif", 17))
+            .margin(12)
+            .x_label_area_size(38)
+            .y_label_area_size(55)
+            .build_cartesian_2d((x0..x1).log_scale().with_key_points(vec![20.0, 35.0, 50.0, 100.0]), (lo..hi).log_scale().with_key_points(log_ticks(lo, hi)))
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("dt fraction (dt = t_c / fraction)")
+            .y_desc("RMS ΔF_res / σ(F_res)")
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(e)?;
         for (c, (cell, _, _)) in PROBE_CELLS.iter().enumerate() {
-            entries.push((format!("{cell}: error against the knob's reference"), Mark::Line(colours[c], 2)));
-            entries.push((format!("{cell}: seed-to-seed scatter at the defaults"), Mark::Dashed(colours[c])));
+            let mut series: Vec<&&Point> = div.iter().filter(|p| p.cell == *cell).collect();
+            series.sort_by(|a, b| a.setting.total_cmp(&b.setting));
+            for (w, dashed) in [(0usize, false), (1usize, true)] {
+                let xy: Vec<(f64, f64)> = series.iter().filter(|p| p.divergence.get(w).is_some_and(|d| d.is_finite() && *d > 0.0)).map(|p| (p.setting, p.divergence[w])).collect();
+                if dashed {
+                    chart.draw_series(DashedLineSeries::new(xy.clone(), 6, 4, colours[c].stroke_width(2))).map_err(e)?;
+                } else {
+                    chart.draw_series(LineSeries::new(xy.clone(), colours[c].stroke_width(2))).map_err(e)?;
+                }
+                chart.draw_series(xy.iter().map(|&at| Circle::new(at, 4, colours[c].filled()))).map_err(e)?;
+            }
         }
-        entries.push(("large dot: the default setting; labels: the setting".into(), Mark::Dot(BLACK)));
-        entries.push(("errors below 1e-4 are drawn at 1e-4".into(), Mark::Dot(RGBColor(150, 150, 150))));
-        draw_legend(key, &entries, 60)?;
+        // The dt² slope through the first cell's 0.1-cycle point at t_c/20, for the eye.
+        if let Some(p) = div.iter().find(|p| p.setting == 20.0 && p.divergence[0].is_finite()) {
+            let y20 = p.divergence[0];
+            let line: Vec<(f64, f64)> = [20.0f64, 100.0].iter().map(|&f| (f, y20 * (20.0 / f).powi(2))).collect();
+            chart.draw_series(DashedLineSeries::new(line, 3, 3, RGBColor(120, 120, 120).stroke_width(1))).map_err(e)?;
+        }
     }
+    // The labels: the share of each setting's seeds that give the reference ensemble's majority.
+    let knob_colours = [RGBColor(0, 120, 60), RGBColor(150, 0, 150), RGBColor(110, 110, 110), RGBColor(210, 140, 0), RGBColor(0, 150, 190)];
+    for (c, (cell, _, _)) in PROBE_CELLS.iter().enumerate() {
+        let pts: Vec<&Point> = points.iter().filter(|p| p.cell == *cell && p.knob != SEED_FLOOR && p.seeds > 0).collect();
+        let (wmin, wmax) = span(&pts);
+        let mut chart = ChartBuilder::on(&panels[6 + c])
+            .caption(format!("{cell}: seeds giving the reference's label"), ("sans-serif", 17))
+            .margin(12)
+            .x_label_area_size(38)
+            .y_label_area_size(45)
+            .build_cartesian_2d((wmin..wmax).log_scale().with_key_points(log_ticks(wmin, wmax)), -0.05..1.05f64)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time of one run (s)")
+            .y_desc("share of seeds")
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&linear_tick_label(0.0, 1.0))
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(e)?;
+        for (k, knob) in KNOBS.iter().enumerate() {
+            let mut series: Vec<&&Point> = pts.iter().filter(|p| p.knob == knob.name).collect();
+            series.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
+            let col = knob_colours[k];
+            chart.draw_series(LineSeries::new(series.iter().map(|p| (p.wall_s, p.label_share)), col.stroke_width(2))).map_err(e)?;
+            for p in &series {
+                // Filled: the ensemble majority is the reference's; hollow: it is not.
+                let style = if p.majority == p.reference_majority { col.filled() } else { WHITE.filled() };
+                let size = if p.is_default { 7 } else { 4 };
+                chart.draw_series(std::iter::once(Circle::new((p.wall_s, p.label_share), size, style))).map_err(e)?;
+                chart.draw_series(std::iter::once(Circle::new((p.wall_s, p.label_share), size, col.stroke_width(2)))).map_err(e)?;
+            }
+        }
+    }
+    // One legend for all panels, in the last one: none covers data.
+    let mut entries = Vec::new();
+    for (c, (cell, _, _)) in PROBE_CELLS.iter().enumerate() {
+        entries.push((format!("{cell}: ensemble mean's error, bar = 95 % interval"), Mark::Line(colours[c], 2)));
+    }
+    entries.push(("hollow dot: the interval reaches 0 (not resolved)".into(), Mark::Dot(RGBColor(150, 150, 150))));
+    entries.push(("large dot: the default setting; text: the setting".into(), Mark::Dot(BLACK)));
+    entries.push(("dt panel: solid 0.1 cycle, dashed 1 cycle; grey: dt²".into(), Mark::Dashed(RGBColor(120, 120, 120))));
+    for (k, knob) in KNOBS.iter().enumerate() {
+        entries.push((format!("labels: {} (hollow: majority differs)", knob.name), Mark::Line(knob_colours[k], 2)));
+    }
+    draw_legend(&panels[8], &entries, 20)?;
     root.present().map_err(e)?;
     Ok(())
 }

@@ -9,11 +9,11 @@ use crate::{input_error, Failure};
 
 #[derive(Args)]
 pub struct AccuracyArgs {
-    /// Output folder.
+    /// Output folder (each run's summary is kept in DIR/runs: a killed study resumes).
     #[arg(long, value_name = "DIR", default_value = "results/accuracy")]
     pub out: PathBuf,
-    /// Seeds per cell.
-    #[arg(long, default_value_t = 3)]
+    /// Seeds per cell: the ensemble behind every point (seeds 1 … N).
+    #[arg(long, default_value_t = 6)]
     pub seeds: u64,
     /// Simulated shear time of every run (s); the first fifth is discarded as the transient.
     #[arg(long, value_name = "S", default_value_t = 8.0)]
