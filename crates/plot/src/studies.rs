@@ -75,7 +75,7 @@ pub fn accuracy_png(points: &[Point], path: &std::path::Path) -> Result<(), Plot
             }
         }
     }
-    // The dt divergence: deterministic, falls as dt² while the trajectories stay close.
+    // The dt divergence: deterministic (one packing for every dt); its slope is the order.
     let dt_knob = &KNOBS[0];
     let div: Vec<&Point> = points
         .iter()
@@ -96,7 +96,7 @@ pub fn accuracy_png(points: &[Point], path: &std::path::Path) -> Result<(), Plot
         chart
             .configure_mesh()
             .x_desc("dt fraction (dt = t_c / fraction)")
-            .y_desc("RMS ΔF_res / σ(F_res)")
+            .y_desc("RMS ΔF_res / RMS F_res")
             .x_label_formatter(&tick_label)
             .y_label_formatter(&tick_label)
             .label_style(("sans-serif", 12))

@@ -16,9 +16,10 @@
 //! - **a deterministic measure for the time step**, which chaos does not blur: every dt shears the
 //!   *same* packing (prepared at the default dt) for one expected cycle d/V, sampled every step;
 //!   the divergence is the RMS of F_res(dt) − F_res(t_c/200) (the finest step, interpolated to the
-//!   coarser one's times) over the first tenth of that cycle and over the whole cycle, in units of
-//!   the reference run's σ(F_res). Velocity Verlet's global error is O(dt²): while the two
-//!   trajectories stay close the divergence falls as dt².
+//!   coarser one's times) over the first tenth of that cycle and over the whole cycle, relative to
+//!   the reference's RMS F_res over the same window. Velocity Verlet's global error is O(dt²) for
+//!   smooth forces; a contact that opens between two steps adds an O(dt) error, so the measured
+//!   order says which dominates.
 //!
 //! Every run's summary is stored in `OUT/runs/<hash>.json` as it finishes (the hash covers the
 //! scene, the engine and the classifier), so a killed study resumes and a rerun gives the same
@@ -107,8 +108,8 @@ struct Stats {
 /// The early shears of one seed at every dt (stored in OUT/runs).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 struct EarlyResult {
-    /// Per dt setting: RMS of F_res − F_res(reference dt) in each window (dyn); None if that dt
-    /// failed (the d/4 guard).
+    /// Per dt setting: RMS of F_res − F_res(reference dt) over RMS F_res(reference dt), in each
+    /// window; None if that dt failed (the d/4 guard).
     rms: Vec<Option<Vec<f64>>>,
     failures: Vec<String>,
 }
@@ -147,7 +148,7 @@ pub struct Point {
     /// Share of this setting's seeds whose label is the reference's majority (0 if mixed).
     #[serde(deserialize_with = "nan_if_null")]
     pub label_share: f64,
-    /// dt knob only: median over seeds of the early divergence (in σ_ref) per window of
+    /// dt knob only: median over seeds of the early divergence (relative RMS) per window of
     /// [`DIVERGENCE_WINDOWS`]; empty for the other knobs.
     #[serde(default)]
     pub divergence: Vec<f64>,
@@ -274,9 +275,9 @@ fn early_one(cell: usize, seed: u64) -> Result<EarlyResult, String> {
 }
 
 /// RMS over `a`'s samples with t ≤ `window` of a.f_res − b.f_res, b linearly interpolated at a's
-/// times (b is the finer series).
+/// times (b is the finer series), over the RMS of b there.
 fn rms_difference(a: &[Sample], b: &[Sample], window: f64) -> f64 {
-    let (mut sum, mut n, mut j) = (0.0, 0usize, 0usize);
+    let (mut sum, mut norm, mut j) = (0.0, 0.0, 0usize);
     for s in a.iter().filter(|s| s.t_s <= window) {
         while j + 2 < b.len() && b[j + 1].t_s < s.t_s {
             j += 1;
@@ -285,9 +286,9 @@ fn rms_difference(a: &[Sample], b: &[Sample], window: f64) -> f64 {
         let w = if b1.t_s > b0.t_s { ((s.t_s - b0.t_s) / (b1.t_s - b0.t_s)).clamp(0.0, 1.0) } else { 0.0 };
         let fb = b0.f_res_dyn + w * (b1.f_res_dyn - b0.f_res_dyn);
         sum += (s.f_res_dyn - fb).powi(2);
-        n += 1;
+        norm += fb * fb;
     }
-    (sum / n.max(1) as f64).sqrt()
+    (sum / norm).sqrt()
 }
 
 /// Two-sided 95 % Student t quantile for `df` degrees of freedom.
@@ -518,9 +519,7 @@ pub fn run(a: &AccuracyOptions, ran: &(dyn Fn(usize) + Sync)) -> Result<Accuracy
                 }
                 let mut p = ensemble_point(cell_name, knob.name, s, s == default, &pairs, &reference, failures);
                 if knob.name == "dt_fraction" {
-                    // Each seed's RMS in units of its own reference σ(F_res) (NaN if that run failed).
-                    let sds: Vec<f64> = (1..=a.seeds).map(|seed| ref_run(seed).as_ref().map(|r| r.prefixes[full].sd).unwrap_or(f64::NAN)).collect();
-                    p.divergence = divergence(&early[cell * a.seeds as usize..(cell + 1) * a.seeds as usize], si, &sds);
+                    p.divergence = divergence(&early[cell * a.seeds as usize..(cell + 1) * a.seeds as usize], si);
                     for e in early[cell * a.seeds as usize..(cell + 1) * a.seeds as usize].iter() {
                         match e {
                             Ok(e) if e.rms[si].is_none() => p.failures.extend(e.failures.iter().filter(|f| f.contains(&format!("dt_fraction {s}:"))).map(|f| format!("early shear: {f}"))),
@@ -590,17 +589,15 @@ pub fn run(a: &AccuracyOptions, ran: &(dyn Fn(usize) + Sync)) -> Result<Accuracy
     Ok(AccuracyStudy { points, markdown })
 }
 
-/// The dt setting `si`'s early divergence per window: median over the seeds whose early shears
-/// ran, in units of that seed's reference σ(F_res) (from its full run at the finest dt).
-fn divergence(early: &[&Result<EarlyResult, String>], si: usize, reference_sd: &[f64]) -> Vec<f64> {
+/// The dt setting `si`'s early divergence per window: median over the seeds whose early shears ran.
+fn divergence(early: &[&Result<EarlyResult, String>], si: usize) -> Vec<f64> {
     DIVERGENCE_WINDOWS
         .iter()
         .enumerate()
         .map(|(w, _)| {
             let mut v: Vec<f64> = early
                 .iter()
-                .zip(reference_sd)
-                .filter_map(|(e, sd)| e.as_ref().ok().and_then(|e| e.rms[si].as_ref()).map(|r| r[w] / sd))
+                .filter_map(|e| e.as_ref().ok().and_then(|e| e.rms[si].as_ref()).map(|r| r[w]))
                 .filter(|d| d.is_finite())
                 .collect();
             if v.is_empty() {
@@ -621,8 +618,8 @@ fn markdown(points: &[Point], a: &AccuracyOptions) -> String {
          pooled, against the reference's. Label: the ensemble majority (the reference's in brackets) \
          and the share of seeds giving the reference's majority. Wall time: median shear phase of one \
          run on one core. `*` = default (the sweeps' quick and full setting). dt divergence: the same \
-         packing sheared one expected cycle at each dt, RMS of F_res − F_res(t_c/200) in units of \
-         σ(F_res), over the first 0.1 cycle and the whole cycle (deterministic: no chaos yet). \
+         packing sheared one expected cycle at each dt, RMS of F_res − F_res(t_c/200) over RMS \
+         F_res(t_c/200), over the first 0.1 cycle and the whole cycle (deterministic: one packing). \
          `seed_to_seed`: one run against another seed's run at the defaults (median over pairs) — \
          what a single-run comparison cannot see through.\n\n\
          | cell | knob | setting | wall (s) | μ_eff error | σ error | KS intervals | KS drops | label (ref) | share | dt divergence 0.1 / 1 cycle |\n\
@@ -675,14 +672,18 @@ mod tests {
 
     #[test]
     fn the_rms_difference_interpolates_the_finer_series() {
-        // b is the line f = t sampled finely; a is f = t + 0.5 sampled coarsely: RMS 0.5 exactly.
-        let b: Vec<Sample> = (0..=100).map(|k| row(k as f64 * 0.01, k as f64 * 0.01)).collect();
-        let a: Vec<Sample> = (0..=10).map(|k| row(k as f64 * 0.1 + 0.003, k as f64 * 0.1 + 0.003 + 0.5)).collect();
-        assert!((rms_difference(&a, &b, 0.95) - 0.5).abs() < 1e-9);
+        // b is the constant 2 sampled finely; a is 2.5 sampled coarsely off b's times: 0.5 / 2.
+        let b: Vec<Sample> = (0..=100).map(|k| row(k as f64 * 0.01, 2.0)).collect();
+        let a: Vec<Sample> = (0..=10).map(|k| row(k as f64 * 0.1 + 0.003, 2.5)).collect();
+        assert!((rms_difference(&a, &b, 0.95) - 0.25).abs() < 1e-12);
+        // b interpolated: the line f = 1 + t against itself is no difference at any time.
+        let line: Vec<Sample> = (0..=100).map(|k| row(k as f64 * 0.01, 1.0 + k as f64 * 0.01)).collect();
+        let on: Vec<Sample> = (0..=10).map(|k| row(k as f64 * 0.1 + 0.003, 1.0 + k as f64 * 0.1 + 0.003)).collect();
+        assert!(rms_difference(&on, &line, 0.95) < 1e-12);
         // Only the window counts: a difference after it is ignored.
         let mut late = a.clone();
         late[10].f_res_dyn += 100.0;
-        assert!((rms_difference(&late, &b, 0.95) - 0.5).abs() < 1e-9);
+        assert!((rms_difference(&late, &b, 0.95) - 0.25).abs() < 1e-12);
     }
 
     #[test]
