@@ -21,9 +21,9 @@
 //!   smooth forces; a contact that opens between two steps adds an O(dt) error, so the measured
 //!   order says which dominates.
 //!
-//! Every run's summary is stored in `OUT/runs/<hash>.json` as it finishes (the hash covers the
-//! scene, the engine and the classifier), so a killed study resumes and a rerun gives the same
-//! bytes. Writes `OUT/accuracy.json`, `OUT/accuracy.md`; the plot crate draws `OUT/accuracy.png`
+//! Every run's signal is stored in `OUT/runs/<hash>.json` as it finishes (the hash covers the
+//! scene and the engine), so a killed study resumes, a rerun gives the same bytes, and a new
+//! classifier relabels the study in seconds. Writes `OUT/accuracy.json`, `OUT/accuracy.md`; the plot crate draws `OUT/accuracy.png`
 //! from the points.
 //!
 //! Knobs: dt = t_c / {10, 20, 35, 50, 100, 200}; contact stiffness × {0.25 … 4} with g scaled alike
@@ -86,8 +86,19 @@ pub const DIVERGENCE_WINDOWS: [f64; 2] = [0.1, 1.0];
 /// The study's JSON schema.
 pub const SCHEMA: &str = "slipmap-accuracy/2";
 
-/// What one run gives (stored in OUT/runs).
+/// A run as stored in OUT/runs: its cost and its signal (F_res and F_y rows, evenly spaced), so a
+/// classifier change relabels the study without simulating again (signals apart from labels).
 #[derive(Clone, Debug, Serialize, Deserialize)]
+struct StoredRun {
+    wall_s: f64,
+    t0_s: f64,
+    row_dt_s: f64,
+    f_res_dyn: Vec<f64>,
+    f_y_dyn: Vec<f64>,
+}
+
+/// What one run gives, analysed.
+#[derive(Clone, Debug)]
 struct RunResult {
     /// Wall time of the shear phase (s) on one core.
     wall_s: f64,
@@ -95,9 +106,8 @@ struct RunResult {
     prefixes: Vec<Stats>,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug)]
 struct Stats {
-    fraction: f64,
     mu_eff: f64,
     sd: f64,
     intervals: Vec<f64>,
@@ -196,7 +206,7 @@ fn length_fractions() -> &'static [f64] {
     KNOBS[4].settings
 }
 
-fn run_one(scene: &Scene) -> Result<RunResult, String> {
+fn run_one(scene: &Scene) -> Result<StoredRun, String> {
     let plan = Plan::new(scene, None).map_err(|e| e.to_string())?;
     let packing = prepare(&plan).map_err(|e| format!("preparing: {e}"))?;
     // The cost of the shear only (the preparation is shared by every drive of a sweep).
@@ -204,29 +214,42 @@ fn run_one(scene: &Scene) -> Result<RunResult, String> {
     let mut sig = SignalBuffer::default();
     shear(&plan, &packing, &mut sig).map_err(|e| format!("shearing: {e}"))?;
     let wall_s = t0.elapsed().as_secs_f64();
-    Ok(RunResult { wall_s, prefixes: length_fractions().iter().map(|&f| analyse(&sig.rows, f)).collect() })
+    let rows = &sig.rows;
+    let row_dt_s = if rows.len() > 1 { (rows[rows.len() - 1].t_s - rows[0].t_s) / (rows.len() - 1) as f64 } else { 0.0 };
+    Ok(StoredRun {
+        wall_s,
+        t0_s: rows.first().map_or(0.0, |r| r.t_s),
+        row_dt_s,
+        f_res_dyn: rows.iter().map(|r| r.f_res_dyn).collect(),
+        f_y_dyn: rows.iter().map(|r| r.f_y_dyn).collect(),
+    })
+}
+
+/// A stored run analysed at every length prefix of the length knob.
+fn analysed(run: &StoredRun) -> RunResult {
+    RunResult { wall_s: run.wall_s, prefixes: length_fractions().iter().map(|&f| analyse(run, f)).collect() }
 }
 
 /// Statistics of the stationary part (after the first fifth) of the first `fraction` of a signal.
-fn analyse(rows: &[Sample], fraction: f64) -> Stats {
-    let n = ((rows.len() as f64) * fraction).round() as usize;
-    let rows = &rows[(n / 5).min(n)..n];
-    let f: Vec<f64> = rows.iter().map(|r| r.f_res_dyn).collect();
-    let fy: Vec<f64> = rows.iter().map(|r| r.f_y_dyn).collect();
+fn analyse(run: &StoredRun, fraction: f64) -> Stats {
+    let n = ((run.f_res_dyn.len() as f64) * fraction).round() as usize;
+    let first = (n / 5).min(n);
+    let f: Vec<f64> = run.f_res_dyn[first..n].to_vec();
+    let fy = &run.f_y_dyn[first..n];
     let m = mean(&f);
     let sd = (f.iter().map(|v| (v - m).powi(2)).sum::<f64>() / f.len().max(1) as f64).sqrt();
     let th = Thresholds::default();
     let (mut intervals, mut drops, mut region) = (Vec::new(), Vec::new(), Region::Undetermined);
     if f.len() >= slipmap_classify::MIN_SAMPLES {
-        let dt = (rows[rows.len() - 1].t_s - rows[0].t_s) / (rows.len() - 1) as f64;
+        let dt = run.row_dt_s;
         // The classifier's own main slips, on its own denoised signal.
-        let r = classify(&ShearSignal { t0: rows[0].t_s, dt, values: f.clone() }, &th);
+        let r = classify(&ShearSignal { t0: run.t0_s + first as f64 * dt, dt, values: f.clone() }, &th);
         let x = &r.detail.denoised;
         intervals = r.detail.events.windows(2).map(|w| (w[1].peak - w[0].peak) as f64 * dt).collect();
         drops = r.detail.events.iter().map(|e| x[e.peak] - x[e.trough]).collect();
         region = r.region;
     }
-    Stats { fraction, mu_eff: m / mean(&fy), sd, intervals, drops, region }
+    Stats { mu_eff: m / mean(fy), sd, intervals, drops, region }
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -415,13 +438,17 @@ enum Job<'a> {
     Early(usize, u64),
 }
 
-/// The name of a job's stored result: it covers what the result depends on.
+/// The layout of OUT/runs (independent of the study's JSON schema).
+const RUNS_LAYOUT: &str = "slipmap-accuracy-runs/1";
+
+/// The name of a job's stored result: it covers what the result depends on — the scene and the
+/// engine, not the classifier (the labels are made afresh from the stored signals).
 fn job_hash(job: &Job) -> String {
     let text = match job {
         Job::Run(scene) => format!("run\n{}", scene.to_toml()),
         Job::Early(cell, seed) => format!("early\n{cell} {seed} {:?} {:?}", DIVERGENCE_WINDOWS, KNOBS[0].settings),
     };
-    let key = format!("{SCHEMA}\n{}\n{}\n{text}", slipmap_engine::ENGINE_VERSION, slipmap_classify::CLASSIFIER_VERSION);
+    let key = format!("{RUNS_LAYOUT}\n{}\n{text}", slipmap_engine::ENGINE_VERSION);
     slipmap_sweep::key::signal_digest(key.as_bytes())[..32].to_string()
 }
 
@@ -470,7 +497,7 @@ pub fn run(a: &AccuracyOptions, ran: &(dyn Fn(usize) + Sync)) -> Result<Accuracy
     let pool = rayon::ThreadPoolBuilder::new().num_threads(a.jobs.max(1)).build().map_err(|e| StudyError::Run(e.to_string()))?;
     let total = jobs.len();
     // A run that fails (the d/4 guard at a too coarse step, say) is a result, not an abort.
-    type Done = (Option<Result<RunResult, String>>, Option<Result<EarlyResult, String>>);
+    type Done = (Option<Result<StoredRun, String>>, Option<Result<EarlyResult, String>>);
     let done: Vec<Done> = pool.install(|| {
         jobs.par_iter()
             .with_max_len(1)
@@ -485,8 +512,11 @@ pub fn run(a: &AccuracyOptions, ran: &(dyn Fn(usize) + Sync)) -> Result<Accuracy
             })
             .collect::<Result<Vec<_>, StudyError>>()
     })?;
+    // Every stored signal analysed with this classifier (in parallel: a few ms each).
+    let analysed_runs: Vec<Result<RunResult, String>> =
+        pool.install(|| done[..unique.len()].par_iter().map(|d| d.0.as_ref().expect("a run job").as_ref().map(analysed).map_err(|e| e.clone())).collect());
     let by_scene: std::collections::BTreeMap<&str, &Result<RunResult, String>> =
-        unique.iter().zip(&done).map(|((text, _), d)| (text.as_str(), d.0.as_ref().expect("a run job"))).collect();
+        unique.iter().zip(&analysed_runs).map(|((text, _), r)| (text.as_str(), r)).collect();
     let early: Vec<&Result<EarlyResult, String>> = done[unique.len()..].iter().map(|d| d.1.as_ref().expect("an early job")).collect();
     let mut runs = std::collections::BTreeMap::new();
     for (key, scene) in &keys {
