@@ -115,11 +115,15 @@ pub fn accuracy_png(points: &[Point], path: &std::path::Path) -> Result<(), Plot
                 chart.draw_series(xy.iter().map(|&at| Circle::new(at, 4, colours[c].filled()))).map_err(e)?;
             }
         }
-        // The dt² slope through the first cell's 0.1-cycle point at t_c/20, for the eye.
-        if let Some(p) = div.iter().find(|p| p.setting == 20.0 && p.divergence[0].is_finite()) {
-            let y20 = p.divergence[0];
-            let line: Vec<(f64, f64)> = [20.0f64, 100.0].iter().map(|&f| (f, y20 * (20.0 / f).powi(2))).collect();
-            chart.draw_series(DashedLineSeries::new(line, 3, 3, RGBColor(120, 120, 120).stroke_width(1))).map_err(e)?;
+        // Slopes dt¹ (dotted) and dt² (dashed) through the first cell's 0.1-cycle point at t_c/35,
+        // for the eye (t_c/20 is at the edge of stability, so no guide starts there).
+        if let Some(p) = div.iter().find(|p| p.setting == 35.0 && p.divergence[0].is_finite() && p.divergence[0] > 0.0) {
+            let y35 = p.divergence[0] * 2.0;
+            let grey = RGBColor(120, 120, 120);
+            for (order, on, off) in [(1, 1, 3), (2, 5, 3)] {
+                let line: Vec<(f64, f64)> = [35.0f64, 100.0].iter().map(|&f| (f, y35 * (35.0 / f).powi(order))).collect();
+                chart.draw_series(DashedLineSeries::new(line, on, off, grey.stroke_width(1))).map_err(e)?;
+            }
         }
     }
     // The labels: the share of each setting's seeds that give the reference ensemble's majority.
@@ -164,7 +168,7 @@ pub fn accuracy_png(points: &[Point], path: &std::path::Path) -> Result<(), Plot
     }
     entries.push(("hollow dot: the interval reaches 0 (not resolved)".into(), Mark::Dot(RGBColor(150, 150, 150))));
     entries.push(("large dot: the default setting; text: the setting".into(), Mark::Dot(BLACK)));
-    entries.push(("dt panel: solid 0.1 cycle, dashed 1 cycle; grey: dt²".into(), Mark::Dashed(RGBColor(120, 120, 120))));
+    entries.push(("dt panel: solid 0.1 cycle, dashed 1; grey: dt (dotted), dt² (dashed)".into(), Mark::Dashed(RGBColor(120, 120, 120))));
     for (k, knob) in KNOBS.iter().enumerate() {
         entries.push((format!("labels: {} (hollow: majority differs)", knob.name), Mark::Line(knob_colours[k], 2)));
     }

@@ -160,7 +160,7 @@ pub struct Point {
     pub label_share: f64,
     /// dt knob only: median over seeds of the early divergence (relative RMS) per window of
     /// [`DIVERGENCE_WINDOWS`]; empty for the other knobs.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "nans_if_null")]
     pub divergence: Vec<f64>,
     /// Runs that failed (their seeds are left out).
     pub failures: Vec<String>,
@@ -169,6 +169,11 @@ pub struct Point {
 /// JSON writes a NaN (a point whose every seed failed) as null; read it back as NaN.
 fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     <Option<f64> as serde::Deserialize>::deserialize(d).map(|v| v.unwrap_or(f64::NAN))
+}
+
+/// The same for a list (a dt whose every early shear failed is a NaN in it).
+fn nans_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    <Vec<Option<f64>> as serde::Deserialize>::deserialize(d).map(|v| v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
 }
 
 fn scene_for(cell: usize, seed: u64, knob: &Knob, setting: f64, duration: f64) -> Result<Scene, StudyError> {
