@@ -9,7 +9,8 @@
 //!
 //! Parse ([`read_signal`]) → features ([`features`]: main slips apart from secondary drops, the
 //! period from the autocorrelation, cycle shapes, stick-stage curvature) → three judgements (time,
-//! shape, curvature) → a [`Region`] with a confidence measured over perturbed analyses, in a
+//! shape, curvature) → a [`Region`] with a stability measured over perturbed analyses and a
+//! confidence, that stability calibrated on simulated signals ([`calibrated_confidence`]), in a
 //! [`Report`] (schema [`SCHEMA`]) that carries every feature next to the threshold it was compared
 //! with. [`Streaming`] gives the same answer fed sample by sample and says when the label has
 //! settled.
