@@ -437,10 +437,11 @@ pub struct AccuracyStudy {
     pub markdown: String,
 }
 
-/// A unit of work: one full run, or one seed's early shears at every dt.
+/// A unit of work: one full run, or one seed's early shears at every dt (with the scene they
+/// start from, so that its hash covers the preset and the cell).
 enum Job<'a> {
     Run(&'a Scene),
-    Early(usize, u64),
+    Early(usize, u64, Scene),
 }
 
 /// The layout of OUT/runs (independent of the study's JSON schema).
@@ -451,7 +452,7 @@ const RUNS_LAYOUT: &str = "slipmap-accuracy-runs/1";
 fn job_hash(job: &Job) -> String {
     let text = match job {
         Job::Run(scene) => format!("run\n{}", scene.to_toml()),
-        Job::Early(cell, seed) => format!("early\n{cell} {seed} {:?} {:?}", DIVERGENCE_WINDOWS, KNOBS[0].settings),
+        Job::Early(_, _, base) => format!("early\n{:?} {:?}\n{}", DIVERGENCE_WINDOWS, KNOBS[0].settings, base.to_toml()),
     };
     let key = format!("{RUNS_LAYOUT}\n{}\n{text}", slipmap_engine::ENGINE_VERSION);
     slipmap_sweep::key::signal_digest(key.as_bytes())[..32].to_string()
@@ -496,7 +497,7 @@ pub fn run(a: &AccuracyOptions, ran: &(dyn Fn(usize) + Sync)) -> Result<Accuracy
     let mut jobs: Vec<Job> = unique.iter().map(|(_, sc)| Job::Run(sc)).collect();
     for cell in 0..PROBE_CELLS.len() {
         for seed in 1..=a.seeds {
-            jobs.push(Job::Early(cell, seed));
+            jobs.push(Job::Early(cell, seed, scene_for(cell, seed, &KNOBS[0], KNOBS[0].default, 1.0)?));
         }
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(a.jobs.max(1)).build().map_err(|e| StudyError::Run(e.to_string()))?;
@@ -510,7 +511,7 @@ pub fn run(a: &AccuracyOptions, ran: &(dyn Fn(usize) + Sync)) -> Result<Accuracy
                 let hash = job_hash(job);
                 let r = match job {
                     Job::Run(scene) => stored(&runs_dir, &hash, || run_one(scene)).map(|r| (Some(r), None)),
-                    Job::Early(cell, seed) => stored(&runs_dir, &hash, || early_one(*cell, *seed)).map(|r| (None, Some(r))),
+                    Job::Early(cell, seed, _) => stored(&runs_dir, &hash, || early_one(*cell, *seed)).map(|r| (None, Some(r))),
                 };
                 ran(total);
                 r
