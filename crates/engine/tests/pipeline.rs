@@ -305,3 +305,40 @@ fn paper_bond_keeps_the_papers_bond_number_and_nothing_else_changes() {
     same.cohesion.k_g_cm_s2 = paper.cohesion.k_g_cm_s2;
     assert_eq!(same, paper, "only K differs from `paper`");
 }
+
+#[test]
+fn no_interacting_pair_is_missing_from_the_list_while_the_cover_shears() {
+    // The rebuild test is centred on half the cover's displacement (NeighborList::needs_rebuild):
+    // after every step of a fast shear with cohesion (so the interaction range reaches beyond
+    // contact), every pair within r_i + r_j + bond range must be in the list the forces used.
+    let scene = small(&["drive.kc_g_s2=\"inf\"", "drive.rate_d_s=50.0", "cohesion.enabled=true", "numerics.sample_every_steps=1"]);
+    let plan = Plan::new(&scene, Some(600)).unwrap();
+    let packing = prepare(&plan).unwrap();
+    let mut engine = slipmap_engine::engine_from_packing(&plan, &packing).unwrap();
+    let builds_before = engine.neighbors().builds();
+    let (mut frames, mut missing) = (0u64, Vec::new());
+    let mut sink = CsvSink::new(Vec::new());
+    slipmap_engine::shear_observed(&plan, &mut engine, &mut sink, 1, &mut |f| {
+        if f.steps == 0 {
+            return; // before the first step the list may still be a restored history, built for no world
+        }
+        frames += 1;
+        let (w, nl) = (f.engine.world(), f.engine.neighbors());
+        let listed: std::collections::HashSet<(u32, u32)> = nl.pairs().into_iter().collect();
+        let (x, y, r) = (w.x(), w.y(), w.radius());
+        for i in 0..w.n_mobile() {
+            for j in i + 1..w.len() {
+                let (dx, dy) = (w.wrap_dx(x[i] - x[j]), y[i] - y[j]);
+                let reach = r[i] + r[j] + nl.bond_range();
+                if dx * dx + dy * dy < reach * reach && !listed.contains(&(i as u32, j as u32)) {
+                    missing.push((f.steps, i, j));
+                }
+            }
+        }
+    }, None)
+    .unwrap();
+    assert!(frames >= 600, "observed every step: {frames} frames");
+    // The cover moved many skins, so the list was rebuilt many times along the way.
+    assert!(engine.neighbors().builds() - builds_before > 5, "{} rebuilds", engine.neighbors().builds() - builds_before);
+    assert!(missing.is_empty(), "interacting pairs not listed (step, i, j): {:?}", &missing[..missing.len().min(10)]);
+}
