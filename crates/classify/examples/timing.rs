@@ -33,6 +33,12 @@ fn main() {
     }
     let wall = wall.elapsed().as_secs_f64() / n as f64;
     let cpu = cpu.zip(cpu_seconds()).map(|(a, b)| (b - a) / n as f64);
+    // The narrow-line search alone (classifier 2.10), the same signal.
+    let line = std::time::Instant::now();
+    for _ in 0..n {
+        std::hint::black_box(slipmap_classify::features::narrow_line(&sig.values));
+    }
+    println!("narrow-line search: wall {:.0} ms per call", 1e3 * line.elapsed().as_secs_f64() / n as f64);
     println!(
         "classify, {} samples, {n} calls: wall {:.0} ms per call, CPU {} per call (label {})",
         sig.values.len(),

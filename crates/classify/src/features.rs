@@ -665,3 +665,231 @@ pub fn folded_distances(x: &[f64], period: f64) -> Vec<f64> {
         .map(|(w, &s)| (at(w, s).iter().zip(&template).map(|(p, q)| (p - q).powi(2)).sum::<f64>() / m as f64).sqrt())
         .collect()
 }
+
+/// A narrow spectral line: a sinusoid of constant frequency and amplitude over the whole record
+/// that holds a small share of its variance (a mains line, a pump's vibration: issue 11 item 7's
+/// "weak mains line"). Found by [`narrow_line`], taken out by [`without_line`] before the
+/// analysis (classifier 2.10).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Line {
+    /// Period in samples (sub-sample).
+    pub period: f64,
+    /// Cosine and sine amplitudes at sample index k: a cos(2π k / period) + b sin(2π k / period).
+    pub cos: f64,
+    pub sin: f64,
+    /// The share of the detrended record's variance it holds.
+    pub share: f64,
+    /// Its bin's power over the median power of the bins around it.
+    pub prominence: f64,
+}
+
+/// The periodogram searched for a line covers at most this many samples (the record's first).
+const LINE_SEARCH_SAMPLES: usize = 1 << 18;
+/// Records shorter than this are not searched for a line (too few bins around it).
+const LINE_MIN_SAMPLES: usize = 512;
+/// Bins on each side of a candidate whose median is its background (the three next to it, its
+/// own leakage, left out).
+const LINE_BACKGROUND_BINS: usize = 32;
+/// Largest peaks of the periodogram tried as a line.
+const LINE_CANDIDATES: usize = 8;
+/// A line stands this many times above its background. A periodogram bin of a smooth spectrum is
+/// exponentially distributed about its local level: it exceeds R times the local median with
+/// probability 2^−R, so no chance bump of aperiodic stick-slip or red noise reaches 100 (those of
+/// the IV families reach 2–7), while a mains line holding 1 % of the variance stands 10²–10⁴
+/// above it (the ratio grows with the record's length: 160–180 at 2,400 samples).
+const LINE_PROMINENCE: f64 = 100.0;
+/// A line holds less than this share of the variance: a larger one is part of the signal (an
+/// oscillation, a ringdown, the grains passing at a constant rate), not something riding on it.
+/// The issue's mains line holds 1–2 %; the grains' force of the simulated calibration gallery has
+/// lines of 5.8–8.5 % at its grain-passage period (c08, c11, c47, c50), which stay.
+const LINE_MAX_SHARE: f64 = 0.05;
+/// A peak at m times the frequency of a line at least as strong (m = 2 … this) is a harmonic of a
+/// periodic signal, not a line riding on it.
+const LINE_HARMONICS: usize = 16;
+
+/// The most prominent narrow line of `x` that is not a harmonic of something stronger, or None.
+/// The periodogram of the detrended record; a candidate peak (one of the most prominent) is a line when it
+/// stands [`LINE_PROMINENCE`] times above the median of the bins around it, holds (with its two
+/// neighbours) less than [`LINE_MAX_SHARE`] of the variance (on the first [`LINE_SEARCH_SAMPLES`]), and no line (a bin as prominent) at
+/// 1/m of its frequency (m ≤ [`LINE_HARMONICS`]) is as strong. Its frequency is then refined by least squares (golden
+/// section over ±1 bin, the fit of a cosine and a sine), so that subtracting it leaves no beat.
+pub fn narrow_line(x: &[f64]) -> Option<Line> {
+    let n = x.len();
+    if n < LINE_MIN_SAMPLES {
+        return None;
+    }
+    // The search on the first LINE_SEARCH_SAMPLES (a line runs through the whole record; a longer
+    // periodogram would cost more than the rest of the analysis), the fit on all of it.
+    let m = n.min(LINE_SEARCH_SAMPLES);
+    let (y, _) = detrended(&x[..m]);
+    let var = y.iter().map(|v| v * v).sum::<f64>() / m as f64;
+    if var <= 0.0 {
+        return None;
+    }
+    let mut buf: Vec<Complex<f64>> = y.iter().map(|&v| Complex::new(v, 0.0)).collect();
+    FftPlanner::new().plan_fft_forward(m).process(&mut buf);
+    let half = m / 2;
+    let p: Vec<f64> = buf[..=half].iter().map(|c| c.norm_sqr()).collect();
+    let lo = LINE_BACKGROUND_BINS.max(4);
+    if half <= 2 * lo {
+        return None;
+    }
+    // Candidates: the local maxima above the lowest bins (where a trend's residue and red noise
+    // sit) standing highest over their block's median power (blocks of 2 × LINE_BACKGROUND_BINS,
+    // an O(n) first look: a weak line at a high frequency is far below the low-frequency bins).
+    let block = 2 * LINE_BACKGROUND_BINS;
+    let level: Vec<f64> = p.chunks(block).map(|c| quantile(c, 0.5).max(f64::MIN_POSITIVE)).collect();
+    let height = |k: usize| p[k] / level[k / block];
+    let mut peaks: Vec<usize> = (lo..half - 1).filter(|&k| p[k] > p[k - 1] && p[k] >= p[k + 1]).collect();
+    let take = LINE_CANDIDATES.min(peaks.len());
+    if take == 0 {
+        return None;
+    }
+    peaks.select_nth_unstable_by(take - 1, |a, b| height(*b).total_cmp(&height(*a)));
+    peaks.truncate(take);
+    peaks.sort_by(|a, b| height(*b).total_cmp(&height(*a)));
+    // A bin's power over the median of the bins around it.
+    let prominence_of = |k: usize| {
+        let around: Vec<f64> = (k.saturating_sub(LINE_BACKGROUND_BINS).max(1)..=(k + LINE_BACKGROUND_BINS).min(half)).filter(|j| j.abs_diff(k) > 2).map(|j| p[j]).collect();
+        p[k] / quantile(&around, 0.5).max(f64::MIN_POSITIVE)
+    };
+    for k in peaks {
+        let prominence = prominence_of(k);
+        // A sinusoid of amplitude a has |Y_k|² = (a n / 2)² spread over its bin and the two next to
+        // it, and a variance a² / 2.
+        let share = 2.0 * (p[k - 1] + p[k] + p[k + 1]) / (m as f64 * m as f64) / var;
+        let harmonic = (2..=LINE_HARMONICS).any(|m| {
+            let j = (k as f64 / m as f64).round() as usize;
+            j >= 2 && (j - 1..=j + 1).any(|i| p[i] >= p[k] && prominence_of(i) >= LINE_PROMINENCE)
+        });
+        if prominence < LINE_PROMINENCE || share >= LINE_MAX_SHARE || harmonic {
+            continue;
+        }
+        // Refine the frequency (bins of the search) by the fit's explained power on the whole record.
+        let y = if m < n { detrended(x).0 } else { y };
+        let var = y.iter().map(|v| v * v).sum::<f64>() / n as f64;
+        let explained = |bin: f64| sinusoid_fit(&y, m as f64 / bin).2;
+        let (mut a, mut b) = (k as f64 - 1.0, k as f64 + 1.0);
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+        let (mut fc, mut fd) = (explained(c), explained(d));
+        // Until the bracket is 0.004 bins of the whole record wide (a phase drift of 0.025 rad over it).
+        while (b - a) * (n as f64 / m as f64) > 0.004 {
+            if fc > fd {
+                (b, d, fd) = (d, c, fc);
+                c = b - g * (b - a);
+                fc = explained(c);
+            } else {
+                (a, c, fc) = (c, d, fd);
+                d = a + g * (b - a);
+                fd = explained(d);
+            }
+        }
+        let period = m as f64 / (0.5 * (a + b));
+        let (cos, sin, power) = sinusoid_fit(&y, period);
+        return Some(Line { period, cos, sin, share: power / n as f64 / var, prominence });
+    }
+    None
+}
+
+/// Least-squares a cos(2π k / period) + b sin(2π k / period) to `y`: (a, b, explained sum of
+/// squares). The cosine and sine are stepped by rotation (no trigonometry per sample).
+fn sinusoid_fit(y: &[f64], period: f64) -> (f64, f64, f64) {
+    let w = std::f64::consts::TAU / period;
+    let (step_c, step_s) = (w.cos(), w.sin());
+    let (mut c, mut s) = (1.0f64, 0.0f64);
+    let (mut cc, mut ss, mut cs, mut yc, mut ys) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (k, &v) in y.iter().enumerate() {
+        if k % 4096 == 0 {
+            // Renormalise against rounding drift.
+            (c, s) = ((w * k as f64).cos(), (w * k as f64).sin());
+        }
+        cc += c * c;
+        ss += s * s;
+        cs += c * s;
+        yc += v * c;
+        ys += v * s;
+        (c, s) = (c * step_c - s * step_s, s * step_c + c * step_s);
+    }
+    let det = cc * ss - cs * cs;
+    if det.abs() <= f64::MIN_POSITIVE {
+        return (0.0, 0.0, 0.0);
+    }
+    let a = (yc * ss - ys * cs) / det;
+    let b = (ys * cc - yc * cs) / det;
+    (a, b, a * yc + b * ys)
+}
+
+/// `x` with `line` subtracted.
+pub fn without_line(x: &[f64], line: &Line) -> Vec<f64> {
+    let w = std::f64::consts::TAU / line.period;
+    x.iter().enumerate().map(|(k, v)| v - line.cos * (w * k as f64).cos() - line.sin * (w * k as f64).sin()).collect()
+}
+
+#[cfg(test)]
+mod line_tests {
+    use super::*;
+
+    /// A sawtooth of irregular waits (no line of its own) with a mains line of 1.5 % of its
+    /// variance at 12.3 samples per period.
+    fn irregular_sawtooth(with_line: bool) -> Vec<f64> {
+        irregular_sawtooth_of(20_000, with_line)
+    }
+
+    fn irregular_sawtooth_of(n: usize, with_line: bool) -> Vec<f64> {
+        let mut v = Vec::new();
+        let mut state = 12345u64;
+        let mut uniform = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        while v.len() < n {
+            let f = 0.3 + 1.7 * uniform();
+            let stick = (200.0 * f) as usize;
+            v.extend((0..stick).map(|k| f * k as f64 / stick as f64));
+            v.extend((0..4).map(|k| f * (1.0 - k as f64 / 4.0)));
+        }
+        let (y, _) = detrended(&v);
+        let sd = (y.iter().map(|a| a * a).sum::<f64>() / y.len() as f64).sqrt();
+        let a = sd * (2.0 * 0.015f64).sqrt();
+        if with_line {
+            for (k, x) in v.iter_mut().enumerate() {
+                *x += a * (std::f64::consts::TAU * k as f64 / 12.3 + 0.4).sin();
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn a_weak_mains_line_on_irregular_stick_slip_is_found_and_taken_out() {
+        let x = irregular_sawtooth(true);
+        let line = narrow_line(&x).expect("the mains line");
+        assert!((line.period - 12.3).abs() < 0.01, "period {}", line.period);
+        assert!((line.share - 0.015).abs() < 0.003, "share {}", line.share);
+        let clean = irregular_sawtooth(false);
+        let residual = without_line(&x, &line).iter().zip(&clean).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let amplitude = line.cos.hypot(line.sin);
+        assert!(residual < 0.05 * amplitude, "residual {residual} of an amplitude {amplitude}");
+        assert_eq!(narrow_line(&clean), None);
+    }
+
+    #[test]
+    fn a_line_in_a_record_longer_than_the_search_is_fitted_on_all_of_it() {
+        let x = irregular_sawtooth_of(3 * LINE_SEARCH_SAMPLES, true);
+        let line = narrow_line(&x).expect("the mains line");
+        let clean = irregular_sawtooth_of(3 * LINE_SEARCH_SAMPLES, false);
+        let residual = without_line(&x, &line).iter().zip(&clean).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let amplitude = line.cos.hypot(line.sin);
+        assert!(residual < 0.05 * amplitude, "residual {residual} of an amplitude {amplitude}, period {}", line.period);
+    }
+
+    #[test]
+    fn a_periodic_signals_harmonics_and_a_strong_oscillation_are_not_lines() {
+        // A sawtooth of period 50 samples: its harmonics are lines of a stronger fundamental.
+        let saw: Vec<f64> = (0..20_000).map(|k| (k % 50) as f64 / 50.0).collect();
+        assert_eq!(narrow_line(&saw), None);
+        // A sine that is the whole signal holds all of its variance.
+        let sine: Vec<f64> = (0..20_000).map(|k| (std::f64::consts::TAU * k as f64 / 37.7).sin()).collect();
+        assert_eq!(narrow_line(&sine), None);
+    }
+}

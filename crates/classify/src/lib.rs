@@ -77,7 +77,11 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// stability (2.8's confidence, now `Report::stability`) mapped, by how much of the perturbed
 /// analyses dissent, to the share of labels right on the by-eye simulated galleries. No label
 /// changes; only the confidence.
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.9";
+/// 2.10: a narrow spectral line holding under 5 % of the variance (a mains line) is taken out
+/// before the analysis ([`features::narrow_line`], `Report::narrow_line`): its ripple on a loading
+/// ramp no longer counts as main slips nor changes the shape of small cycles (region IV 90 → 98 %
+/// on the evaluation seeds).
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.10";
 
 /// The calibration of the confidence on simulated signals (classifier 2.9; README, "Confidence"):
 /// (largest dissent, confidence). The dissent is `1 − stability`, the share of the analyses (10
@@ -415,8 +419,22 @@ pub struct Report {
     /// (every other feature is measured on what follows it; `samples` and `duration` are the whole
     /// record's).
     pub stationarity: stationarity::Stationarity,
+    /// The narrow spectral line taken out before the analysis (a mains line), or null
+    /// ([`features::narrow_line`]; classifier 2.10).
+    pub narrow_line: Option<RemovedLine>,
     #[serde(skip)]
     pub detail: Detail,
+}
+
+/// A narrow line subtracted from the record before the analysis ([`features::narrow_line`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RemovedLine {
+    /// Its period, in the record's time unit.
+    pub period: f64,
+    /// The share of the detrended record's variance it held.
+    pub share: f64,
+    /// Its bin's power over the median of the bins around it.
+    pub prominence: f64,
 }
 
 /// What the plot needs.
@@ -623,7 +641,22 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
 /// below sees slow loading and fast slips), then the stationarity check ([`stationarity`]): a
 /// ringdown is steady sliding, a start transient is dropped; then the analysis of what remains.
 pub fn classify(signal: &ShearSignal, th: &Thresholds) -> Report {
-    let mut r = classify_by_direction(signal, th);
+    // A narrow line riding on the record (a mains line) is taken out first: its ripple on a loading
+    // ramp drops like a small slip, and on a small cycle it changes the shape (classifier 2.10).
+    let line = features::narrow_line(&signal.values);
+    let mut r = match &line {
+        Some(l) => classify_by_direction(&ShearSignal { t0: signal.t0, dt: signal.dt, values: features::without_line(&signal.values, l) }, th),
+        None => classify_by_direction(signal, th),
+    };
+    r.narrow_line = line.map(|l| RemovedLine { period: l.period * signal.dt, share: l.share, prominence: l.prominence });
+    if let Some(l) = &line {
+        r.reason += &format!(
+            " (a narrow line taken out first: period {:.1} samples, {:.1} % of the variance, {:.0}× the spectrum around it)",
+            l.period,
+            100.0 * l.share,
+            l.prominence
+        );
+    }
     (r.stability, r.confidence) = (r.confidence, calibrated_confidence(r.confidence));
     r
 }
@@ -847,6 +880,7 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
         slip_direction: "falling",
         drop_cv: Compared::finite(features::cv(&base.drops)),
         stationarity: stationarity::Stationarity { envelope_ratio: None, ringdown: false, dropped_samples: 0, reason: String::new() },
+        narrow_line: None,
         detail: Detail {
             no_period: if base.periodicity.is_none() { features::periodicity_explained(&base.x, th.min_periods).err() } else { None },
             denoised: base.x,

@@ -164,10 +164,9 @@ fn evaluation_accuracy_is_at_least_95_percent() {
     assert!(accuracy(&o) >= 0.95, "accuracy {:.3}", accuracy(&o));
 }
 
-/// Issue 11's target. It FAILS today (97.7 % overall (classifier 2.7), but IV 90 %; README, "Calibration and
-/// evaluation"), so it is not run by default.
+/// Issue 11's target: ≥ 97 % overall and ≥ 93 % in every region (met since classifier 2.10: 98.8 %,
+/// IV 98 %; README, "Calibration and evaluation").
 #[test]
-#[ignore = "fails: IV 90 % (target 93 % in every region; overall 97.7 % against 97 %), issue 11 item 7"]
 fn evaluation_accuracy_is_at_least_97_percent_and_93_in_every_region() {
     let o = outcomes(EVALUATION, &Thresholds::default());
     for t in TRUTHS {
@@ -463,7 +462,9 @@ fn draw_reliability_plot() {
             .legend(move |(a, b)| Circle::new((a + 10, b), 5, colour.filled()));
         c.draw_series(pts.iter().map(|p| Text::new(format!("{}", p.2), (p.0 + 0.015, (p.1 - 0.05).max(0.02)), ("sans-serif", 14).into_font().color(&colour)))).unwrap();
     }
-    c.configure_series_labels().position(SeriesLabelPosition::UpperLeft).background_style(WHITE.mix(0.9)).border_style(BLACK).label_font(("sans-serif", 14)).draw().unwrap();
+    // Lower right: the points sit on or above the diagonal, so that corner holds none (classifier 2.10: the
+    // upper left hid the families' 0.56 point at 0.96).
+    c.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE.mix(0.9)).border_style(BLACK).label_font(("sans-serif", 14)).draw().unwrap();
     root.present().unwrap();
     println!("wrote {}", path.display());
 }
@@ -708,4 +709,53 @@ fn list_misclassified_evaluation_signals_of_one_truth() {
             println!("{truth} seed {seed} [{}] -> {} ({:.2}): {}", l.family, r.region, r.confidence, r.reason);
         }
     }
+}
+
+/// Seeds for diagnosing a failure mode (classifier 2.10): disjoint from the calibration and the
+/// evaluation seeds, so a mechanism can be looked for on many instances without reading the
+/// evaluation set's misses.
+const DIAGNOSTIC: std::ops::Range<u64> = 2000..2300;
+
+/// Signals of one truth not given it on the diagnostic seeds, with their cut-at-slips numbers (a
+/// diagnostic): DIAG_TRUTH=IV.
+#[test]
+#[ignore = "diagnostic: DIAG_TRUTH=IV --ignored --nocapture"]
+fn list_misclassified_diagnostic_signals_of_one_truth() {
+    let Ok(t) = std::env::var("DIAG_TRUTH") else { return };
+    let truth = TRUTHS.into_iter().find(|r| r.name() == t).unwrap();
+    let th = Thresholds::default();
+    let mut wrong = 0;
+    for seed in DIAGNOSTIC {
+        let l = generate(truth, seed);
+        let r = classify(&l.signal, &th);
+        if r.region != truth {
+            wrong += 1;
+            println!(
+                "{truth} seed {seed} [{}] -> {} ({:.2}): main {} sec {} half {} spread {:?}: {}",
+                l.family, r.region, r.confidence, r.events, r.secondary_events, r.filter_half_width, r.shape_spread.value, r.reason
+            );
+        }
+    }
+    println!("{truth}: {} of {} right on the diagnostic seeds", DIAGNOSTIC.end - DIAGNOSTIC.start - wrong, DIAGNOSTIC.end - DIAGNOSTIC.start);
+}
+
+/// Write one family signal, its denoised form and its main slips to DIAG_OUT (a diagnostic, for
+/// plotting): DIAG=IV:2268 DIAG_OUT=/tmp/x.
+#[test]
+#[ignore = "diagnostic: DIAG=IV:2268 DIAG_OUT=/tmp/x --ignored --nocapture"]
+fn dump_one_signal() {
+    let (Ok(d), Ok(out)) = (std::env::var("DIAG"), std::env::var("DIAG_OUT")) else { return };
+    let (t, seed) = d.split_once(':').unwrap();
+    let truth = TRUTHS.into_iter().find(|r| r.name() == t).unwrap();
+    let l = generate(truth, seed.parse().unwrap());
+    let r = classify(&l.signal, &Thresholds::default());
+    let mut s = String::from("k,raw,denoised\n");
+    for (k, (a, b)) in l.signal.values.iter().zip(&r.detail.denoised).enumerate() {
+        s += &format!("{k},{a},{b}\n");
+    }
+    std::fs::write(format!("{out}.csv"), s).unwrap();
+    let ev: String = r.detail.events.iter().map(|e| format!("{},{}\n", e.peak, e.trough)).collect();
+    std::fs::write(format!("{out}.events"), ev).unwrap();
+    println!("line {:?}", r.narrow_line);
+    println!("{} -> {} ({:.2}) noise {:.3e} raw {:.3e} half {} slip_dir {} dropped {}: {}", l.family, r.region, r.confidence, r.noise_floor, r.raw_noise_floor, r.filter_half_width, r.slip_direction, r.stationarity.dropped_samples, r.reason);
 }
