@@ -7,7 +7,8 @@
 //! stick-slip), or `undetermined`, with how much longer the record or how much finer the sampling
 //! must be. No dependency on the engine.
 //!
-//! Parse ([`read_signal`]) → features ([`features`]: main slips apart from secondary drops, the
+//! Parse ([`read_signal`]) → a narrow spectral line riding on the record (a mains line) taken out
+//! ([`features::narrow_line`]) → features ([`features`]: main slips apart from secondary drops, the
 //! period from the autocorrelation, cycle shapes, stick-stage curvature) → three judgements (time,
 //! shape, curvature) → a [`Region`] with a stability measured over perturbed analyses and a
 //! confidence, that stability calibrated on simulated signals ([`calibrated_confidence`]), in a
