@@ -281,6 +281,9 @@ pub struct StageFit {
     pub bend: f64,
     /// Set by the decision: both ΔBIC and effect above their thresholds.
     pub curved: bool,
+    /// How rounded the stage's two turns are ([`rounded_turns`]; NaN until measured): the smaller
+    /// of the time spent near the top and near the bottom, over the time from 10 % to 90 %.
+    pub rounding: f64,
     /// Line: f = a + b u; cubic coefficients c0..c3, u ∈ [0, 1] over the fitted part.
     pub line: [f64; 2],
     pub cubic: [f64; 4],
@@ -335,9 +338,37 @@ pub fn fit_stick(x: &[f64], trough: usize, peak: usize) -> Option<StageFit> {
         effect,
         bend,
         curved: false,
+        rounding: f64::NAN,
         line: [line[0], line[1]],
         cubic: [cubic[0], cubic[1], cubic[2], cubic[3]],
     })
+}
+
+/// How rounded the turns around a fitted stick stage are (classifier 2.11, region III's "smooth"
+/// stages): a rounded S-shaped stage is nearly straight between its 10 % and 90 % levels (what
+/// [`fit_stick`] fits), its curvature is in the turns. With the stage's own levels (its trough
+/// `lo`, its peak `lo + rise`), the **top turn** is the time the force spends above 90 % of the rise
+/// around the peak — from the stage's 90 % crossing up to the slip's 90 % crossing down — and the
+/// **bottom turn** the time below 10 % around the trough — from the previous slip's 10 % crossing
+/// down to the stage's 10 % crossing up; each over the stage's 10 %→90 % time. A straight ramp with
+/// a fast slip spends 0.1/0.8 = 0.125 of that time in each band (plus the slip's share); a raised
+/// cosine stick and slip 0.205/0.59 ≥ 0.35 of it, in both. The smaller of the two is returned: a
+/// stage bent one way only (a saturating ramp, or a random bend) has one long turn, and a ringing
+/// after the slip lengthens the bottom band only.
+pub fn rounded_turns(x: &[f64], prev: &Event, next: &Event, fit: &StageFit) -> f64 {
+    let (trough, peak) = (prev.trough, next.peak);
+    let (lo, hi) = (x[trough], x[peak]);
+    let rise = hi - lo;
+    let (low, high) = (lo + 0.1 * rise, lo + 0.9 * rise);
+    let span = fit.end.saturating_sub(fit.start) as f64;
+    if span <= 0.0 || rise <= 0.0 {
+        return f64::NAN;
+    }
+    let down_low = (prev.peak..=trough).find(|&k| x[k] <= low).unwrap_or(trough);
+    let down_high = (peak..=next.trough.max(peak)).find(|&k| x[k] < high).unwrap_or(peak);
+    let top = down_high.saturating_sub(fit.end) as f64 / span;
+    let bottom = fit.start.saturating_sub(down_low) as f64 / span;
+    top.min(bottom)
 }
 
 /// Least squares polynomial fit of degree K−1 by the normal equations (K ≤ 4, u in [0, 1]).

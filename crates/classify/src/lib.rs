@@ -82,7 +82,11 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// before the analysis ([`features::narrow_line`], `Report::narrow_line`): its ripple on a loading
 /// ramp no longer counts as main slips nor changes the shape of small cycles (region IV 90 → 98 %
 /// on the evaluation seeds).
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.10";
+/// 2.11: a regular shape at irregular times whose stick stages have rounded turns is curved
+/// (`Thresholds::rounded_turns`, [`features::rounded_turns`]): region III's rounded S-shaped
+/// stages, nearly straight between their 10 % and 90 % levels, were IV; the confidence map is
+/// refitted on the galleries' new labels (the unanimous kind unchanged, 28 of 29).
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.11";
 
 /// The calibration of the confidence on simulated signals (classifier 2.9; README, "Confidence"):
 /// (largest dissent, confidence). The dissent is `1 − stability`, the share of the analyses (10
@@ -90,11 +94,12 @@ pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.10";
 /// of evidence, fixed before the fit: unanimous (less than half of one of the 11 analyses
 /// dissents), one to four analyses dissent, more. Each kind's confidence is the share of its labels
 /// that agree with the eye on the union of the two simulated calibration galleries (tests/gallery
-/// and tests/simcal, classifier 2.8's labels and stabilities): 28 of 29, 27 of 48, 5 of 19. Fitted
+/// and tests/simcal; classifier 2.11's labels and stabilities): 28 of 29, 32 of 47, 6 of 20 (2.8's
+/// labels, the map of 2.9–2.10: 28 of 29, 27 of 48, 5 of 19). Fitted
 /// on one gallery and scored on the other, the unanimous labels are right 12 of 13 (fit on the
 /// gallery, 16 of 16) and 16 of 16 (fit on simcal, 12 of 13). On the synthetic families the two
 /// lower kinds are right more often than they say (the map is conservative there).
-pub const CONFIDENCE_CALIBRATION: [(f64, f64); 3] = [(0.5 / 11.0, 28.0 / 29.0), (4.5 / 11.0, 27.0 / 48.0), (1.0, 5.0 / 19.0)];
+pub const CONFIDENCE_CALIBRATION: [(f64, f64); 3] = [(0.5 / 11.0, 28.0 / 29.0), (4.5 / 11.0, 32.0 / 47.0), (1.0, 6.0 / 20.0)];
 
 /// The confidence of a determined label of stability `stability` (0–1): its evidence kind's
 /// share of labels right on simulated signals ([`CONFIDENCE_CALIBRATION`]). 0 stays 0.
@@ -185,6 +190,12 @@ pub struct Thresholds {
     /// … and bend the same way: |mean bend sign| over the curved stick stages above this (random
     /// bends are irregular shape, not region III's curved stages).
     pub bend_consistency: f64,
+    /// … or (classifier 2.11), when the cycles have a regular shape, the median stick stage's turns
+    /// are rounded: the smaller of its top and bottom turns ([`features::rounded_turns`]) above
+    /// this fraction of its 10 %→90 % time. Only on a regular shape: on cycles of random forms a
+    /// long turn is one cycle's plateau or one-sided bend (region II's stair-like slips), not a
+    /// form the stages share (calibration: without that condition II fell from 100 to 70 %).
+    pub rounded_turns: f64,
     /// Curvature is judged only when the median main slip falls from 90 % to 10 % of its drop
     /// over at least this many samples ([`features::slip_samples`]): region III is smooth, and a
     /// slip over fewer samples is a jump (a spike train's edge) around which no stage's curvature
@@ -286,6 +297,7 @@ impl Default for Thresholds {
             curvature_effect: 0.08,
             curved_fraction: 0.5,
             bend_consistency: 0.6,
+            rounded_turns: 0.35,
             min_slip_samples: 2.0,
             steady_fluctuation: 0.02,
             steady_slip_to_noise: 6.0,
@@ -397,6 +409,10 @@ pub struct Report {
     pub shape_method: Option<&'static str>,
     pub curved_fraction: Compared,
     pub bend_consistency: Compared,
+    /// Median over the stick stages of the smaller turn's time over the 10 %→90 % time (classifier
+    /// 2.11): above its threshold the stages are rounded, curved (region III) though straight
+    /// between their 10 % and 90 % levels.
+    pub rounded_turns: Compared,
     /// Median samples of a main slip's fall from 90 % to 10 % of its drop: curvature is judged
     /// only above the threshold (slips resolved, not jumps).
     pub slip_samples: Compared,
@@ -627,7 +643,10 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
         let w = rises.chunks_exact(k).map(|c| c.iter().sum::<f64>());
         (k, d.into_iter().zip(w).collect(), iv)
     };
-    let stages: Vec<StageFit> = main.windows(2).filter_map(|w| features::fit_stick(&x, w[0].trough, w[1].peak)).collect();
+    let stages: Vec<StageFit> = main
+        .windows(2)
+        .filter_map(|w| features::fit_stick(&x, w[0].trough, w[1].peak).map(|s| StageFit { rounding: features::rounded_turns(&x, &w[0], &w[1], &s), ..s }))
+        .collect();
     let drops: Vec<f64> = main.iter().map(|e| x[e.peak] - x[e.trough]).collect();
     let (fluctuation, trend) = known.map_or_else(|| fluctuation_and_trend(&x, level, sigma), |k| (k.1, k.3));
     let slip_to_noise = features::quantile(&drops, 0.5) / sigma_raw;
@@ -873,6 +892,7 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
             th.curved_fraction,
         ),
         bend_consistency: Compared::above(bend_consistency(&stages).unwrap_or(f64::NAN), th.bend_consistency),
+        rounded_turns: Compared::above(median_rounding(&stages), th.rounded_turns),
         slip_samples: Compared { passes: base.slip_samples >= th.min_slip_samples, ..Compared::above(base.slip_samples, th.min_slip_samples) },
         fluctuation: Compared::below(base.fluctuation, th.steady_fluctuation),
         slip_to_noise: Compared::below(base.slip_to_noise, th.steady_slip_to_noise),
@@ -946,6 +966,12 @@ fn spread_of(dists: &[(f64, f64)]) -> f64 {
     swd / sw
 }
 
+/// Median of the stick stages' [`StageFit::rounding`] (NaN without stages).
+fn median_rounding(stages: &[StageFit]) -> f64 {
+    let r: Vec<f64> = stages.iter().map(|s| s.rounding).filter(|r| r.is_finite()).collect();
+    features::quantile(&r, 0.5)
+}
+
 /// How consistently the curved stick stages bend: |mean bend sign| over them (None with fewer
 /// than three curved stages).
 fn bend_consistency(stages: &[StageFit]) -> Option<f64> {
@@ -974,7 +1000,8 @@ struct Decision {
 ///   enough main slips; else undetermined (too short);
 /// - shape: regular / irregular by the spread of the folded periods (periodic) or of the cycles cut
 ///   at main slips (≥ min_cycles cycles);
-/// - curvature: curved when more than `curved_fraction` of the stick stages are, bending one way;
+/// - curvature: curved when more than `curved_fraction` of the stick stages are, bending one way,
+///   or (classifier 2.11) when the shape is regular and the median stage's turns are rounded;
 /// - region: irregular time + curved → III; regular time → V (regular shape) or I (irregular);
 ///   irregular time → IV (regular shape) or II (irregular).
 fn decide(m: &Measures, intervals: &[f64], dists: &[(f64, f64)], stages: &[StageFit], th: &Thresholds, curvature_scale: f64) -> Decision {
@@ -1122,7 +1149,9 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[(f64, f64)], stages: &[Stage
     let jumps = !(m.slip_samples >= th.min_slip_samples);
     let curvature = if curved.len() < th.min_cycles || jumps {
         Judgement::Undetermined
-    } else if frac > th.curved_fraction && bend > th.bend_consistency {
+    } else if (frac > th.curved_fraction && bend > th.bend_consistency)
+        || (shape == Judgement::Regular && median_rounding(&curved) > th.rounded_turns * curvature_scale)
+    {
         Judgement::Curved
     } else {
         Judgement::Straight
@@ -1140,7 +1169,12 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[(f64, f64)], stages: &[Stage
         format!("interval CV {cv:.2} over {n_events} main slips")
     };
     if time == Judgement::Irregular && curvature == Judgement::Curved {
-        return out(Region::III, time, shape, curvature, format!("irregular in time ({time_why}) with curved loading ({:.0} % of stick stages curved)", 100.0 * frac));
+        let how = if frac > th.curved_fraction && bend > th.bend_consistency {
+            format!("curved loading ({:.0} % of stick stages curved)", 100.0 * frac)
+        } else {
+            format!("rounded stages (regular shape, median turn {:.2} of the 10-90 % time, above {:.2})", median_rounding(&curved), th.rounded_turns * curvature_scale)
+        };
+        return out(Region::III, time, shape, curvature, format!("irregular in time ({time_why}) with {how}"));
     }
     if shape == Judgement::Undetermined {
         return undetermined(

@@ -115,6 +115,13 @@ fn one_cycle_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> f64 {
     seeds.filter(|&seed| classify(&families::one_cycle(seed).signal, th).region == Region::Undetermined).count() as f64 / n
 }
 
+/// Share of the rounded-oscillation family (truth III) labelled III (classifier 2.11: it counts in
+/// the calibration score as a region of its own).
+fn rounded_oscillation_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> f64 {
+    let n = (seeds.end - seeds.start) as f64;
+    seeds.filter(|&seed| classify(&families::rounded_oscillation(seed).signal, th).region == Region::III).count() as f64 / n
+}
+
 /// Share of the spike-train family (II by the definitions: not smooth) not labelled III, and the
 /// share labelled II.
 fn spike_train_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> (f64, f64) {
@@ -230,8 +237,15 @@ fn calibrate_thresholds() {
     let mut th = Thresholds::default();
     let score = |th: &Thresholds| {
         let o = outcomes(CALIBRATION, th);
-        // The one-loading-stage and spike-train families count as regions of their own.
-        let worst = TRUTHS.iter().map(|&t| region_accuracy(&o, t)).fold(loading_stage_accuracy(CALIBRATION, th).min(spike_train_accuracy(CALIBRATION, th).1).min(one_cycle_accuracy(CALIBRATION, th)), f64::min);
+        // The one-loading-stage, spike-train and (classifier 2.11) rounded-oscillation families count
+        // as regions of their own.
+        let worst = TRUTHS.iter().map(|&t| region_accuracy(&o, t)).fold(
+            loading_stage_accuracy(CALIBRATION, th)
+                .min(spike_train_accuracy(CALIBRATION, th).1)
+                .min(one_cycle_accuracy(CALIBRATION, th))
+                .min(rounded_oscillation_accuracy(CALIBRATION, th)),
+            f64::min,
+        );
         // Lexicographic: the worst region first, the overall accuracy breaks ties.
         worst + 1e-3 * accuracy(&o)
     };
@@ -247,6 +261,7 @@ fn calibrate_thresholds() {
         ("main_size_fraction", |t, v| t.main_size_fraction = v, vec![0.05, 0.1, 0.15, 0.2, 0.3]),
         ("main_spread_fraction", |t, v| t.main_spread_fraction = v, vec![0.0, 0.03, 0.05, 0.08, 0.12]),
         ("bend_consistency", |t, v| t.bend_consistency = v, vec![0.4, 0.6, 0.8]),
+        ("rounded_turns", |t, v| t.rounded_turns = v, vec![0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.7, 1e9]),
         ("min_slip_samples", |t, v| t.min_slip_samples = v, vec![0.0, 1.5, 2.0, 2.5, 3.0, 4.0]),
         ("lone_stage", |t, v| t.lone_stage = v, vec![1.0, 1.5, 2.0, 3.0, 5.0, 1e9]),
         ("steady_slip_to_noise", |t, v| t.steady_slip_to_noise = v, vec![3.0, 4.5, 6.0, 9.0]),
