@@ -924,3 +924,48 @@ mod line_tests {
         assert_eq!(narrow_line(&sine), None);
     }
 }
+
+#[cfg(test)]
+mod turn_tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    /// Rounding of the middle stage of three equal cycles: `stick` samples of loading, `slip`
+    /// of falling, each a raised cosine (`rounded`) or a straight line.
+    fn middle_stage_rounding(stick: usize, slip: usize, rounded: bool) -> f64 {
+        let shape = |u: f64| if rounded { 0.5 * (1.0 - (PI * u).cos()) } else { u };
+        let mut x = Vec::new();
+        for _ in 0..3 {
+            x.extend((0..stick).map(|k| shape(k as f64 / stick as f64)));
+            x.extend((0..slip).map(|k| 1.0 - shape(k as f64 / slip as f64)));
+        }
+        x.push(0.0);
+        let len = stick + slip;
+        // Peaks at the end of each stick stage, troughs at the end of each slip.
+        let ev = |c: usize| Event { peak: c * len + stick, trough: (c + 1) * len };
+        let (prev, next) = (ev(0), ev(1));
+        let fit = fit_stick(&x, prev.trough, next.peak).expect("a stage");
+        rounded_turns(&x, &prev, &next, &fit)
+    }
+
+    #[test]
+    fn raised_cosine_stages_have_rounded_turns_and_a_sawtooth_has_not() {
+        // A straight ramp and a fast slip: about 0.1/0.8 of the 10-90 % time in each band.
+        let straight = middle_stage_rounding(160, 8, false);
+        assert!(straight < 0.2, "sawtooth {straight}");
+        // Raised cosines (slip 40 % of the cycle): ≥ 0.205/0.59 in both turns.
+        let rounded = middle_stage_rounding(120, 80, true);
+        assert!(rounded > 0.45, "raised cosine {rounded}");
+        // A saturating ramp is long at the top only: its bottom turn is short.
+        let mut x: Vec<f64> = Vec::new();
+        for _ in 0..3 {
+            x.extend((0..160).map(|k| 1.0 - (-(k as f64) / 30.0).exp()));
+            x.extend((0..8).map(|k| (1.0 - (-160.0f64 / 30.0).exp()) * (1.0 - k as f64 / 8.0)));
+        }
+        x.push(0.0);
+        let (prev, next) = (Event { peak: 160, trough: 168 }, Event { peak: 168 + 160, trough: 336 });
+        let fit = fit_stick(&x, prev.trough, next.peak).expect("a stage");
+        let saturating = rounded_turns(&x, &prev, &next, &fit);
+        assert!(saturating < 0.2, "saturating {saturating}");
+    }
+}
