@@ -89,7 +89,9 @@ fn reliability(o: &[Outcome]) -> Vec<(f64, usize, usize)> {
             let lo = b as f64 / 10.0;
             let of: Vec<&Outcome> = o
                 .iter()
-                .filter(|x| x.got != Region::Undetermined && x.confidence >= lo && (x.confidence < lo + 0.1 || b == 9))
+                // Upper edge as (b + 1)/10, not lo + 0.1: 0.2 + 0.1 > 0.3 in floating point, so a
+                // confidence of exactly 0.3 (6 of 20, classifier 2.11) would count in two bins.
+                .filter(|x| x.got != Region::Undetermined && x.confidence >= lo && (x.confidence < (b + 1) as f64 / 10.0 || b == 9))
                 .collect();
             (lo, of.len(), of.iter().filter(|x| x.got == x.truth).count())
         })
