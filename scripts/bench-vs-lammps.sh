@@ -4,6 +4,7 @@
 # alternation (LAMMPS, slipmap, LAMMPS, slipmap, ...) on one core each.
 #
 #   scripts/bench-vs-lammps.sh [OUT_DIR]     PAIRS=3 STEPS=200000 by default
+#   SLIPMAP=/path/to/slipmap scripts/bench-vs-lammps.sh   times that binary instead of building this tree
 #
 # Only the shear phase counts for both: LAMMPS prints the loop time of its shear run; slipmap times
 # the shear phase inside the run (run.json: shear_wall_s, after the packing is prepared).
@@ -13,8 +14,12 @@ out=${1:-$top/target/bench-vs-lammps}
 pairs=${PAIRS:-3}
 steps=${STEPS:-200000}
 mkdir -p "$out"
-cargo build --release --quiet --manifest-path "$top/Cargo.toml"
-slipmap=$top/target/release/slipmap
+if [ -n "${SLIPMAP:-}" ]; then
+  slipmap=$SLIPMAP
+else
+  cargo build --release --quiet --manifest-path "$top/Cargo.toml"
+  slipmap=$top/target/release/slipmap
+fi
 pin=""
 command -v taskset >/dev/null && pin="taskset -c 0"
 export OMP_NUM_THREADS=1
