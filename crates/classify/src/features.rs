@@ -133,11 +133,22 @@ pub fn detrended(x: &[f64]) -> (Vec<f64>, f64) {
     (x.iter().enumerate().map(|(k, v)| v - xm - slope * (k as f64 - tm)).collect(), slope * (n - 1.0))
 }
 
-/// A slip event: the force falls from `peak` to `trough` (sample indices).
+/// A slip event: the force falls from `peak` to `trough` (sample indices); the next stick stage
+/// starts at `settled` — the trough itself, or (classifier 2.12) the trough of the last rebound or
+/// ringing swing absorbed into the slip ([`main_slips`] rules 3 and 4), after which the loading
+/// starts.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Event {
     pub peak: usize,
     pub trough: usize,
+    pub settled: usize,
+}
+
+impl Event {
+    /// A slip from `peak` to `trough` after which the loading starts at once.
+    pub fn new(peak: usize, trough: usize) -> Event {
+        Event { peak, trough, settled: trough }
+    }
 }
 
 /// Slip events by hysteresis against the noise floor (METHODS §1, methods 1 and 5): a drop counts
@@ -158,7 +169,7 @@ pub fn events(x: &[f64], h: f64) -> Vec<Event> {
         } else if v < x[imin] {
             imin = i;
         } else if v - x[imin] > h {
-            out.push(Event { peak: imax, trough: imin });
+            out.push(Event::new(imax, imin));
             loading = true;
             imax = i;
         }
@@ -217,7 +228,7 @@ pub fn cycle_shapes(x: &[f64], ev: &[Event]) -> Vec<Vec<f64>> {
 pub fn cycle_shapes_and_rises(x: &[f64], ev: &[Event]) -> Vec<(Vec<f64>, f64)> {
     let mut out = Vec::new();
     for w in ev.windows(2) {
-        let (a, p, b) = (w[0].trough, w[1].peak, w[1].trough);
+        let (a, p, b) = (w[0].settled, w[1].peak, w[1].trough);
         if p <= a + 1 || b <= p {
             continue;
         }
@@ -461,7 +472,7 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
     *s.select_nth_unstable_by(k, |a, b| a.total_cmp(b)).1
 }
 
-/// Main slips and secondary drops (METHODS §7, "secondary drops"). Three rules, at the scale of
+/// Main slips and secondary drops (METHODS §7, "secondary drops"). Four rules, at the scale of
 /// the signal's own drops rather than of its noise:
 ///
 /// 1. **Size**: the candidate drops (hysteresis at `h_noise`, [`events`]) give the scale of the
@@ -476,9 +487,33 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
 ///    (the median rate of the rises at least half the 90th-percentile rise) and by less than half
 ///    the drop before it is an oscillation after that slip, not a new loading stage (the rebound
 ///    and its fall are absorbed).
+/// 4. **Rebound** (classifier 2.12, issue 11 item 2): a drop that (a) does not fall back — it
+///    undoes less than `rebound_fallback` of the rise before it, where a stick-slip cycle, however
+///    small, falls back about as far as it rose (IV's and III's drops equal their rises, II's are
+///    0.5–1.5 of them) — (b) comes early in its cycle — its rise, from the previous slip's trough,
+///    lasts less than `rebound_time` times the loading stage that follows it — and (c) is smaller
+///    than the slip before it and rises less than that slip fell (it stays below the peak), is
+///    the cover's swing after that slip (a spring force rebounding by a third of the drop and
+///    settling a little, then loading), not a cycle of its own. Rule 3
+///    does not catch it when the rebound is slow (half a swing of the cover, a tenth of the
+///    cycle) or when the rebounds' rises, more than half the loading rise, are themselves among
+///    the "loading ramps" rule 3 measures the rate against.
+///    The rebound and its fall are absorbed as in rule 3 (the lower trough ends the slip: ending
+///    it at the rebound's trough instead, where the loading starts, made the slip stages of the
+///    calibration family's cycles differ wherever rule 4 and rule 3 each took some of them, IV →
+///    II on a third of its calibration seeds); the next stick stage starts at the rebound's
+///    trough ([`Event::settled`]). The same three tests, with a drop of at least `size_fraction`
+///    of the slip's own, are applied to the candidate drops right after each main slip: a rebound
+///    whose settling is below rule 1's size is no event, but still comes before the loading.
+///    Thresholds set on the calibration seeds of `tests/families::spring_rebound` (README).
+///
+/// Secondary drops: the candidates that are not a main slip's own (that do not start at a main
+/// slip's peak, and do not end at its trough unless they start at its peak or before it); a drop
+/// inside a main slip (a shoulder's, a rebound's) ends at its trough but starts inside it.
 ///
 /// Returns (main slips, secondary drops), in time order.
-pub fn main_slips(x: &[f64], h_noise: f64, size_fraction: f64, floor: f64, shoulder_ratio: f64, ringing_rate: f64) -> (Vec<Event>, Vec<Event>) {
+#[allow(clippy::too_many_arguments)]
+pub fn main_slips(x: &[f64], h_noise: f64, size_fraction: f64, floor: f64, shoulder_ratio: f64, ringing_rate: f64, rebound_fallback: f64, rebound_time: f64) -> (Vec<Event>, Vec<Event>) {
     let candidates = events(x, h_noise);
     let drops: Vec<f64> = candidates.iter().map(|e| drop_of(x, e)).collect();
     if candidates.len() < 3 {
@@ -505,12 +540,23 @@ pub fn main_slips(x: &[f64], h_noise: f64, size_fraction: f64, floor: f64, shoul
             let (r, d_prev, d) = (rise(&main, i), drop_of(x, &main[i - 1]), drop_of(x, &main[i]));
             let shoulder = r < shoulder_ratio * d_prev.min(d);
             let ringing = rate(&main, i) > ringing_rate * ref_rate && r < 0.5 * d_prev;
-            if shoulder || ringing {
+            // Rule 4: the rise to this drop's peak, and the loading stage after its trough (after
+            // the last slip, what the record holds of it).
+            let next = if i + 1 < main.len() { main[i + 1].peak } else { x.len() - 1 } - main[i].trough;
+            let rebound = d < rebound_fallback * r
+                && d < d_prev
+                && r < d_prev
+                && ((main[i].peak - main[i - 1].trough) as f64) < rebound_time * next as f64;
+            if shoulder || ringing || rebound {
                 let (a, b) = (main[i - 1], main[i]);
                 // The first peak stays (the rebound is lower: r < d_prev); the lower trough is the
-                // end of the slip.
+                // end of the slip. The next stick stage starts after the later drop (classifier
+                // 2.12): after a swing absorbed (rules 3 and 4), at its trough — a rebound stays
+                // above the stage's 10 % level, so a fit from the slip's trough would take the
+                // swing for curvature.
                 let trough = if x[b.trough] < x[a.trough] { b.trough } else { a.trough };
-                main[i - 1] = Event { peak: a.peak, trough };
+                let settled = b.settled;
+                main[i - 1] = Event { peak: a.peak, trough, settled };
                 main.remove(i);
                 merged = true;
             } else {
@@ -521,9 +567,38 @@ pub fn main_slips(x: &[f64], h_noise: f64, size_fraction: f64, floor: f64, shoul
             break;
         }
     }
-    // Secondary: candidates whose trough is not a main slip's trough.
-    let troughs: std::collections::HashSet<usize> = main.iter().map(|e| e.trough).collect();
-    let secondary = candidates.into_iter().filter(|e| !troughs.contains(&e.trough)).collect();
+    // Rule 4 on the candidates (classifier 2.12): a rebound whose settling drop is below the
+    // size rule (rule 1: a tenth of the large drops) is no event above, but its swing still comes
+    // before the loading. The first candidates after a main slip's trough that are rebounds of it
+    // by rule 4's three tests, and drop by at least `size_fraction` of that slip's own drop (the
+    // size rule at the slip's scale, so that a noise drop early in a stage does not move its
+    // start), move where the next stick stage starts to after them.
+    for j in 0..main.len() {
+        let next_peak = if j + 1 < main.len() { main[j + 1].peak } else { x.len() - 1 };
+        let d_slip = drop_of(x, &main[j]);
+        let mut settled = main[j].settled;
+        for c in &candidates {
+            if c.peak <= settled || c.trough >= next_peak {
+                if c.peak <= settled {
+                    continue;
+                }
+                break;
+            }
+            let (r, d) = (x[c.peak] - x[settled], drop_of(x, c));
+            let early = ((c.peak - settled) as f64) < rebound_time * (next_peak - c.trough) as f64;
+            if d >= size_fraction * d_slip && d < rebound_fallback * r && d < d_slip && r < d_slip && early {
+                settled = c.trough;
+            } else {
+                break;
+            }
+        }
+        main[j].settled = settled;
+    }
+    // Secondary: the candidates that are no main slip's own (see above). A candidate starting at
+    // a main peak is that slip's first part; one ending at a main trough is its own unless it
+    // starts inside the slip (the drop after a shoulder's or a rebound's top).
+    let own = |c: &Event| main.iter().any(|m| c.peak == m.peak || (c.trough == m.trough && !(m.peak < c.peak && c.peak < m.trough)));
+    let secondary = candidates.into_iter().filter(|c| !own(c)).collect();
     (main, secondary)
 }
 
@@ -942,7 +1017,7 @@ mod turn_tests {
         x.push(0.0);
         let len = stick + slip;
         // Peaks at the end of each stick stage, troughs at the end of each slip.
-        let ev = |c: usize| Event { peak: c * len + stick, trough: (c + 1) * len };
+        let ev = |c: usize| Event::new(c * len + stick, (c + 1) * len);
         let (prev, next) = (ev(0), ev(1));
         let fit = fit_stick(&x, prev.trough, next.peak).expect("a stage");
         rounded_turns(&x, &prev, &next, &fit)
@@ -963,7 +1038,7 @@ mod turn_tests {
             x.extend((0..8).map(|k| (1.0 - (-160.0f64 / 30.0).exp()) * (1.0 - k as f64 / 8.0)));
         }
         x.push(0.0);
-        let (prev, next) = (Event { peak: 160, trough: 168 }, Event { peak: 168 + 160, trough: 336 });
+        let (prev, next) = (Event::new(160, 168), Event::new(168 + 160, 336));
         let fit = fit_stick(&x, prev.trough, next.peak).expect("a stage");
         let saturating = rounded_turns(&x, &prev, &next, &fit);
         assert!(saturating < 0.2, "saturating {saturating}");

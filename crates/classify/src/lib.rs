@@ -86,7 +86,12 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// (`Thresholds::rounded_turns`, [`features::rounded_turns`]): region III's rounded S-shaped
 /// stages, nearly straight between their 10 % and 90 % levels, were IV; the confidence map is
 /// refitted on the galleries' new labels (the unanimous kind unchanged, 28 of 29).
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.11";
+/// 2.12: a rebound after a slip is not a main slip ([`features::main_slips`] rule 4,
+/// `Thresholds::rebound_fallback`, `Thresholds::rebound_time`), and each stick stage starts where
+/// the loading starts, after a rebound or ringing swing absorbed into the slip before it
+/// (`Event::settled`); the confidence map is refitted on the galleries' new labels (the unanimous
+/// kind unchanged, 28 of 29).
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.12";
 
 /// The calibration of the confidence on simulated signals (classifier 2.9; README, "Confidence"):
 /// (largest dissent, confidence). The dissent is `1 − stability`, the share of the analyses (10
@@ -94,12 +99,13 @@ pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.11";
 /// of evidence, fixed before the fit: unanimous (less than half of one of the 11 analyses
 /// dissents), one to four analyses dissent, more. Each kind's confidence is the share of its labels
 /// that agree with the eye on the union of the two simulated calibration galleries (tests/gallery
-/// and tests/simcal; classifier 2.11's labels and stabilities): 28 of 29, 32 of 47, 6 of 20 (2.8's
-/// labels, the map of 2.9–2.10: 28 of 29, 27 of 48, 5 of 19). Fitted
+/// and tests/simcal; classifier 2.12's labels and stabilities): 28 of 29, 33 of 48, 5 of 18
+/// (2.11's: 28 of 29, 32 of 47, 6 of 20; 2.8's labels, the map of 2.9–2.10: 28 of 29, 27 of 48,
+/// 5 of 19). Fitted
 /// on one gallery and scored on the other, the unanimous labels are right 12 of 13 (fit on the
 /// gallery, 16 of 16) and 16 of 16 (fit on simcal, 12 of 13). On the synthetic families the two
 /// lower kinds are right more often than they say (the map is conservative there).
-pub const CONFIDENCE_CALIBRATION: [(f64, f64); 3] = [(0.5 / 11.0, 28.0 / 29.0), (4.5 / 11.0, 32.0 / 47.0), (1.0, 6.0 / 20.0)];
+pub const CONFIDENCE_CALIBRATION: [(f64, f64); 3] = [(0.5 / 11.0, 28.0 / 29.0), (4.5 / 11.0, 33.0 / 48.0), (1.0, 5.0 / 18.0)];
 
 /// The confidence of a determined label of stability `stability` (0–1): its evidence kind's
 /// share of labels right on simulated signals ([`CONFIDENCE_CALIBRATION`]). 0 stays 0.
@@ -172,6 +178,12 @@ pub struct Thresholds {
     pub shoulder_ratio: f64,
     /// A rebound this many times faster than the loading ramps is a ringing.
     pub ringing_rate: f64,
+    /// Rebound (classifier 2.12, [`features::main_slips`] rule 4): a drop undoing less than this
+    /// fraction of the rise before it …
+    pub rebound_fallback: f64,
+    /// … whose rise lasts less than this fraction of the loading stage after it, and smaller than
+    /// the slip before it, is the swing after that slip, not a cycle.
+    pub rebound_time: f64,
     /// Regular in time (periodic) when the autocorrelation at the period is above this …
     pub autocorrelation: f64,
     /// … or the CV of the intervals between main slips is below this.
@@ -289,6 +301,8 @@ impl Default for Thresholds {
             main_spread_fraction: 0.08,
             shoulder_ratio: 0.25,
             ringing_rate: 3.0,
+            rebound_fallback: 0.5,
+            rebound_time: 0.5,
             autocorrelation: 0.4,
             interval_cv: 0.2,
             fold_spread: 0.06,
@@ -604,6 +618,8 @@ pub(crate) fn first_pass_main_slips(x1: &[f64], th: &Thresholds) -> Vec<features
         th.main_spread_fraction * features::spread_5_95(x1),
         th.shoulder_ratio,
         th.ringing_rate,
+        th.rebound_fallback,
+        th.rebound_time,
     )
     .0
 }
@@ -626,6 +642,8 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
         th.main_spread_fraction * p.event_scale * spread,
         th.shoulder_ratio,
         th.ringing_rate,
+        th.rebound_fallback,
+        th.rebound_time,
     );
     // On the denoised signal (impulsive spikes would swamp the autocorrelation's lag 0) and on the
     // raw one (a filter may erase a coarsely sampled period): the stronger of the two.
@@ -645,7 +663,12 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
     };
     let stages: Vec<StageFit> = main
         .windows(2)
-        .filter_map(|w| features::fit_stick(&x, w[0].trough, w[1].peak).map(|s| StageFit { rounding: features::rounded_turns(&x, &w[0], &w[1], &s), ..s }))
+        // Each stick stage from where the loading starts (`settled`: after a rebound absorbed into
+        // the slip before it, classifier 2.12).
+        .filter_map(|w| {
+            let prev = features::Event { trough: w[0].settled, ..w[0] };
+            features::fit_stick(&x, prev.trough, w[1].peak).map(|s| StageFit { rounding: features::rounded_turns(&x, &prev, &w[1], &s), ..s })
+        })
         .collect();
     let drops: Vec<f64> = main.iter().map(|e| x[e.peak] - x[e.trough]).collect();
     let (fluctuation, trend) = known.map_or_else(|| fluctuation_and_trend(&x, level, sigma), |k| (k.1, k.3));
@@ -766,7 +789,7 @@ fn classify_falling(signal: &ShearSignal, th: &Thresholds) -> Report {
     denoised.append(&mut r.detail.denoised);
     r.detail.denoised = denoised;
     for e in r.detail.events.iter_mut().chain(r.detail.secondary.iter_mut()) {
-        (e.peak, e.trough) = (e.peak + a, e.trough + a);
+        (e.peak, e.trough, e.settled) = (e.peak + a, e.trough + a, e.settled + a);
     }
     for s in &mut r.detail.stages {
         (s.start, s.end) = (s.start + a, s.end + a);

@@ -56,7 +56,9 @@ pub fn plot_classified(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, 
     c.draw_series(shown.map(|e| Circle::new((t(e.trough), x[e.trough]), 4, BLUE.filled())))?;
     let every2 = r.detail.secondary.len().div_ceil(300).max(1);
     let ring = RGBColor(110, 110, 110);
-    c.draw_series(r.detail.secondary.iter().step_by(every2).map(|e| Circle::new((t(e.trough), x[e.trough]), 3, ring.stroke_width(1))))?;
+    // A secondary drop is marked where it starts (classifier 2.12): one inside a main slip — a
+    // shoulder's, a rebound's — ends at that slip's trough, where the blue dot already is.
+    c.draw_series(r.detail.secondary.iter().step_by(every2).map(|e| Circle::new((t(e.peak), x[e.peak]), 3, ring.stroke_width(1))))?;
     for st in &r.detail.stages {
         let colour = if st.curved { orange } else { green };
         let len = (st.end - st.start).max(1);
@@ -79,7 +81,7 @@ pub fn plot_classified(path: &Path, sig: &ShearSignal, r: &Report, axes: (&str, 
             ("denoised (running median)".into(), Mark::Line(BLACK, 1)),
             (format!("main slip: {start}{thinned}"), Mark::Dot(RED)),
             (format!("main slip: {end}{thinned}"), Mark::Dot(BLUE)),
-            (format!("secondary drop{thinned2}"), Mark::Dot(ring)),
+            (format!("secondary drop: {start}{thinned2}"), Mark::Dot(ring)),
             ("curved stick fit".into(), Mark::Line(orange, 2)),
             ("straight stick fit".into(), Mark::Line(green, 2)),
         ],
