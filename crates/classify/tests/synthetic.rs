@@ -124,6 +124,80 @@ fn rounded_oscillation_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) ->
     seeds.filter(|&seed| classify(&families::rounded_oscillation(seed).signal, th).region == Region::III).count() as f64 / n
 }
 
+/// Shares of the spring-with-a-rebound families (classifier 2.12, [`families::spring_rebound`])
+/// given their truth: (V at fixed waits, IV at varying waits).
+fn spring_rebound_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> (f64, f64) {
+    let n = (seeds.end - seeds.start) as f64;
+    let share = |regular: bool, truth: Region| seeds.clone().filter(|&seed| classify(&families::spring_rebound(seed, regular).signal, th).region == truth).count() as f64 / n;
+    (share(true, Region::V), share(false, Region::IV))
+}
+
+/// The labels given to the spring-with-a-rebound families on `seeds`, with the main slips per
+/// cycle (a diagnostic).
+fn print_spring_rebound(seeds: std::ops::Range<u64>, th: &Thresholds) {
+    for (regular, truth) in [(true, Region::V), (false, Region::IV)] {
+        let mut counts: std::collections::BTreeMap<Region, usize> = Default::default();
+        let mut wrong = Vec::new();
+        for seed in seeds.clone() {
+            let l = families::spring_rebound(seed, regular);
+            let r = classify(&l.signal, th);
+            *counts.entry(r.region).or_default() += 1;
+            if r.region != truth {
+                wrong.push(format!("{seed}: {} ({:.2}) {} main {} secondary: {}", r.region, r.confidence, r.events, r.secondary_events, r.reason));
+            }
+        }
+        println!("{}: {counts:?}", families::spring_rebound(0, regular).family);
+        for w in wrong.iter().take(8) {
+            println!("   {w}");
+        }
+    }
+}
+
+/// The spring-with-a-rebound families on the calibration seeds (or, with EVALUATION set, the
+/// evaluation seeds), with the rebound rule and without it (`rebound_time` 0: classifier 2.11's
+/// main slips) — a diagnostic.
+#[test]
+#[ignore = "diagnostic: --ignored --nocapture"]
+fn spring_rebound_families_with_and_without_the_rule() {
+    let seeds = if std::env::var("EVALUATION").is_ok() { EVALUATION } else { CALIBRATION };
+    let th = Thresholds::default();
+    println!("rebound rule (defaults):");
+    print_spring_rebound(seeds.clone(), &th);
+    println!("without it (rebound_time = 0):");
+    print_spring_rebound(seeds.clone(), &Thresholds { rebound_time: 0.0, ..th.clone() });
+    for regular in [true, false] {
+        let rows: Vec<String> = seeds
+            .clone()
+            .map(|seed| {
+                let l = families::spring_rebound(seed, regular);
+                let (a, b) = (classify(&l.signal, &th), classify(&l.signal, &Thresholds { rebound_time: 0.0, ..th.clone() }));
+                format!("{seed}:{}/{} {}/{}", a.events, b.events, a.region, b.region)
+            })
+            .collect();
+        println!("main slips with/without, labels with/without (regular {regular}): {}", rows.join(" "));
+    }
+}
+
+/// The rebound rule's two thresholds on the calibration seeds of the spring-with-a-rebound
+/// families (classifier 2.12): the calibration search's score does not see them (its worst region
+/// is the rounded-oscillation family's 0.600 under every candidate, and the six outcomes' overall
+/// 0.994 does not move), so this prints each pair's (V, IV) shares — a diagnostic, the
+/// README's table.
+#[test]
+#[ignore = "diagnostic: --ignored --nocapture"]
+fn rebound_thresholds_on_the_calibration_families() {
+    for fallback in [0.3, 0.4, 0.5, 0.6, 0.7] {
+        let row: Vec<String> = [0.0, 0.2, 0.3, 0.5, 0.7, 1.0]
+            .iter()
+            .map(|&time| {
+                let (v, iv) = spring_rebound_accuracy(CALIBRATION, &Thresholds { rebound_fallback: fallback, rebound_time: time, ..Thresholds::default() });
+                format!("time {time}: V {:.3} IV {:.3}", v, iv)
+            })
+            .collect();
+        println!("fallback {fallback}: {}", row.join(", "));
+    }
+}
+
 /// Share of the spike-train family (II by the definitions: not smooth) not labelled III, and the
 /// share labelled II.
 fn spike_train_accuracy(seeds: std::ops::Range<u64>, th: &Thresholds) -> (f64, f64) {
@@ -192,6 +266,17 @@ fn one_loading_stage_is_undetermined_on_95_percent_of_the_evaluation_family() {
     assert!(share >= 0.95, "{share:.3}");
 }
 
+/// Spring-driven stick-slip with a slow rebound after every slip (classifier 2.12,
+/// [`families::spring_rebound`]; the rebound rule was set on the calibration seeds): at least 93 %
+/// (issue 11's floor for every region) of each family given its truth on the evaluation seeds.
+#[test]
+fn spring_with_a_rebound_after_each_slip_is_v_and_iv_on_93_percent_of_the_evaluation_families() {
+    let (v, iv) = spring_rebound_accuracy(EVALUATION, &Thresholds::default());
+    println!("spring with a rebound (evaluation seeds): fixed waits {:.1} % V, varying waits {:.1} % IV", 100.0 * v, 100.0 * iv);
+    assert!(v >= 0.93, "V {v:.3}");
+    assert!(iv >= 0.93, "IV {iv:.3}");
+}
+
 /// A spike train is not region III (issue 11, defect e): its slips are jumps, so curvature is not
 /// judged on it.
 #[test]
@@ -245,7 +330,12 @@ fn calibrate_thresholds() {
             loading_stage_accuracy(CALIBRATION, th)
                 .min(spike_train_accuracy(CALIBRATION, th).1)
                 .min(one_cycle_accuracy(CALIBRATION, th))
-                .min(rounded_oscillation_accuracy(CALIBRATION, th)),
+                .min(rounded_oscillation_accuracy(CALIBRATION, th))
+                // Classifier 2.12: the spring-with-a-rebound families, each a region of its own.
+                .min({
+                    let (v, iv) = spring_rebound_accuracy(CALIBRATION, th);
+                    v.min(iv)
+                }),
             f64::min,
         );
         // Lexicographic: the worst region first, the overall accuracy breaks ties.
@@ -263,6 +353,8 @@ fn calibrate_thresholds() {
         ("main_size_fraction", |t, v| t.main_size_fraction = v, vec![0.05, 0.1, 0.15, 0.2, 0.3]),
         ("main_spread_fraction", |t, v| t.main_spread_fraction = v, vec![0.0, 0.03, 0.05, 0.08, 0.12]),
         ("bend_consistency", |t, v| t.bend_consistency = v, vec![0.4, 0.6, 0.8]),
+        ("rebound_fallback", |t, v| t.rebound_fallback = v, vec![0.3, 0.4, 0.5, 0.6, 0.7]),
+        ("rebound_time", |t, v| t.rebound_time = v, vec![0.0, 0.2, 0.3, 0.5, 0.7, 1.0]),
         ("rounded_turns", |t, v| t.rounded_turns = v, vec![0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.7, 1e9]),
         ("min_slip_samples", |t, v| t.min_slip_samples = v, vec![0.0, 1.5, 2.0, 2.5, 3.0, 4.0]),
         ("lone_stage", |t, v| t.lone_stage = v, vec![1.0, 1.5, 2.0, 3.0, 5.0, 1e9]),
@@ -510,6 +602,8 @@ fn calibration_set_under_the_defaults() {
     println!("spike trains: median slip samples {:?}", spike_slips);
     print_short_records(CALIBRATION, &Thresholds::default());
     println!("one cycle: {:.1} % undetermined", 100.0 * one_cycle_accuracy(CALIBRATION, &Thresholds::default()));
+    let (v, iv) = spring_rebound_accuracy(CALIBRATION, &Thresholds::default());
+    println!("spring with a rebound: fixed waits {:.1} % V, varying waits {:.1} % IV", 100.0 * v, 100.0 * iv);
     print_confidence_families(CALIBRATION, &Thresholds::default());
     // How far the six outcomes' trends stay below the loading-stage threshold.
     for truth in TRUTHS {

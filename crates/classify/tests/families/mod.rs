@@ -629,3 +629,66 @@ pub fn rounded_oscillation(seed: u64) -> Labelled {
     let v = finish(&mut rng, v, amp, per);
     Labelled { signal: ShearSignal { t0: 0.0, dt: time_unit / per, values: v }, family: "III rounded oscillation, irregular waits" }
 }
+
+/// Spring-driven stick-slip with a slow **rebound** after every slip (classifier 2.12; issue 11
+/// item 2; truth V at fixed waits, IV at log-normal waits): what the spring force of the figures'
+/// cells looks like at K_c = 10, 0.5 d/s (figure 1, seed 3: the cover's swing after each slip, V
+/// by eye, counted by classifier 2.11 as a main slip — 9 main slips for 5 cycles, III). Each cycle:
+/// a straight loading stage, a rounded slip (a half cosine over 8–20 % of the cycle) falling by the
+/// force accumulated to a fixed low level, then the rebound — a half cosine rising by 30–50 % of
+/// that drop over 7–15 % of the cycle (at least 4 samples) — and its settling, a fall by 25–45 %
+/// of the rebound over half that time (so that the settling, 8–22 % of the drop, is mostly above
+/// the main-slip size rule; the simulated cell's: rebound 40 %, settling 11 % of the drop, over
+/// 11 % of the cycle), from where the next stage loads. The rebound is half a
+/// swing of the cover, slow against the slip, and rises by more than half the loading stage's
+/// rise: unlike the "spring with ringing" families (a fast, decaying oscillation that falls back
+/// below the stage's 10 % level), it stays above where the next loading starts. 20–60 cycles of
+/// 60–300 samples; noise and, half of the time, the artefacts of [`finish`]. Its own family:
+/// calibration seeds 0–59 set the rebound rule, evaluation seeds 1000–1099 score it; the six
+/// outcomes' seeds are unchanged.
+pub fn spring_rebound(seed: u64, regular: bool) -> Labelled {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed.wrapping_mul(0x6A09_E667_F3BC_C909) ^ 0x0e_b0_a4d ^ u64::from(regular));
+    let amp = 10f64.powf(rng.gen_range(-3.0..3.0));
+    let time_unit = 10f64.powf(rng.gen_range(-3.0..2.0));
+    let per = rng.gen_range(60.0..300.0);
+    let cycles = rng.gen_range(20..60);
+    let slip_frac = rng.gen_range(0.08..0.2);
+    let stick_frac = rng.gen_range(0.65..0.8);
+    let (rebound, settle) = (rng.gen_range(0.3..0.5), rng.gen_range(0.25..0.45));
+    let width = ((per * rng.gen_range(0.07..0.15)) as usize).max(4);
+    // Waits log-normal of spread 0.35–0.6, so that the intervals' CV (≥ 0.36) is well above the
+    // time test's 0.2 (the IV family's 0.45–0.8 makes the largest drops so
+    // much larger than the typical one that the main-slip size rule alone removes the rebounds).
+    let spread = rng.gen_range(0.35..0.6);
+    let half_cos = |u: f64| 0.5 * (1.0 - (PI * u).cos());
+    let (mut v, mut level) = (Vec::new(), 0.0);
+    for _ in 0..cycles {
+        // The wait; at a constant loading rate the rise follows it.
+        let f = if regular { 1.0 + 0.005 * gauss(&mut rng) } else { lognormal(&mut rng, spread) };
+        let stick = ((per * stick_frac * f) as usize).max(8);
+        let rise = amp * f;
+        for k in 0..stick {
+            v.push(level + rise * k as f64 / stick as f64);
+        }
+        let top = level + rise;
+        // The slip to the low level 0, rounded at both ends.
+        let slip = ((per * slip_frac) as usize).max(3);
+        for k in 0..slip {
+            v.push(top * (1.0 - half_cos(k as f64 / slip as f64)));
+        }
+        // The rebound and its settling.
+        let up = rebound * top;
+        for k in 0..width {
+            v.push(up * half_cos(k as f64 / width as f64));
+        }
+        let back = settle * up;
+        let down = (width / 2).max(2);
+        for k in 0..down {
+            v.push(up - back * half_cos(k as f64 / down as f64));
+        }
+        level = up - back;
+    }
+    let v = finish(&mut rng, v, amp, per);
+    let family = if regular { "V spring with a rebound after each slip, fixed waits" } else { "IV spring with a rebound after each slip, varying waits" };
+    Labelled { signal: ShearSignal { t0: 0.0, dt: time_unit / per, values: v }, family }
+}
