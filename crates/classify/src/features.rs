@@ -577,11 +577,14 @@ pub fn main_slips(x: &[f64], h_noise: f64, size_fraction: f64, floor: f64, shoul
         let next_peak = if j + 1 < main.len() { main[j + 1].peak } else { x.len() - 1 };
         let d_slip = drop_of(x, &main[j]);
         let mut settled = main[j].settled;
-        for c in &candidates {
-            if c.peak <= settled || c.trough >= next_peak {
-                if c.peak <= settled {
-                    continue;
-                }
+        // The candidates are in time order: the first one starting after the slip is found by
+        // bisection (a pass over all of them per main slip would be quadratic on long records).
+        let first = candidates.partition_point(|c| c.peak <= settled);
+        for c in &candidates[first..] {
+            if c.peak <= settled {
+                continue;
+            }
+            if c.trough >= next_peak {
                 break;
             }
             let (r, d) = (x[c.peak] - x[settled], drop_of(x, c));
