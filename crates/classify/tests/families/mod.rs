@@ -638,8 +638,8 @@ pub fn rounded_oscillation(seed: u64) -> Labelled {
 /// force accumulated to a fixed low level, then the rebound — a half cosine rising by 30–50 % of
 /// that drop over 7–15 % of the cycle (at least 4 samples) — and its settling, a fall by 25–45 %
 /// of the rebound over half that time (so that the settling, 8–22 % of the drop, is mostly above
-/// the main-slip size rule; the simulated cell's: rebound 40 %, settling 11 % of the drop, over
-/// 11 % of the cycle), from where the next stage loads. The rebound is half a
+/// the main-slip size rule; the simulated cell's, read off its plot: rebound about 40 %, settling
+/// about 11 % of the drop, over about 11 % of the cycle), from where the next stage loads. The rebound is half a
 /// swing of the cover, slow against the slip, and rises by more than half the loading stage's
 /// rise: unlike the "spring with ringing" families (a fast, decaying oscillation that falls back
 /// below the stage's 10 % level), it stays above where the next loading starts. 20–60 cycles of
