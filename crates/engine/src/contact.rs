@@ -38,6 +38,15 @@ pub struct Block {
     fy: [f64; BLOCK],
     /// Tangential force's moment arm factor n × f_t (dyn); the disks' torques are −r · tor.
     tor: [f64; BLOCK],
+    /// Handed from the normal pass to the tangential one (friction only): unit normal, distance
+    /// (cm), touching (1/0), tangential velocity (cm/s) and the force pressing the surfaces (dyn).
+    nx: [f64; BLOCK],
+    ny: [f64; BLOCK],
+    r: [f64; BLOCK],
+    on: [f64; BLOCK],
+    vtx: [f64; BLOCK],
+    vty: [f64; BLOCK],
+    press: [f64; BLOCK],
     /// Per lane, over all blocks of the step: the (δ, d̄) of the largest overlap ratio δ/d̄ seen,
     /// kept as a pair so the step divides once, not once per contact.
     best_delta: [f64; BLOCK],
@@ -71,6 +80,13 @@ impl Block {
             fx: z,
             fy: z,
             tor: z,
+            nx: z,
+            ny: z,
+            r: z,
+            on: z,
+            vtx: z,
+            vty: z,
+            press: z,
             best_delta: z,
             best_rsum: [1.0; BLOCK],
         }
@@ -198,7 +214,10 @@ fn gather<C: Cohesion, R: Rotation>(w: &World, nl: &NeighborList, cohesion: &C, 
     }
 }
 
-/// Pass 2: the force laws, branch-free (selects only), one lane per pair.
+/// Pass 2: the force laws, branch-free (selects only), one lane per pair, in two loops: the
+/// normal force (and the bond), then friction. Each loop's lanes are independent and its
+/// dependency chain (a square root and a division in each) is half the law's, so the CPU overlaps
+/// more lanes; the operations and their order are the one-loop law's (same bytes).
 #[inline(always)]
 fn laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, nl: &mut NeighborList, k0: usize, n: usize, dt: f64, b: &mut Block)
 where
@@ -207,11 +226,24 @@ where
     C: Cohesion,
     R: Rotation,
 {
+    normal_laws::<L, F, C, R, G, D>(m, nl, k0, n, b);
+    if F::ON {
+        friction_laws::<L, F, C, R, G, D>(m, nl, k0, n, dt, b);
+    }
+}
+
+/// Pass 2a: normal spring and dashpot (eq. 1) and the cohesion bond (eq. 6); with friction, what
+/// the tangential pass needs.
+#[inline(always)]
+fn normal_laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, nl: &NeighborList, k0: usize, n: usize, b: &mut Block)
+where
+    L: ContactLaw,
+    F: Friction,
+    C: Cohesion,
+    R: Rotation,
+{
     let rsums = &nl.rsum[k0..k0 + n];
     let meffs = &nl.meff[k0..k0 + n];
-    let shx = &mut nl.shear_x[k0..k0 + n];
-    let shy = &mut nl.shear_y[k0..k0 + n];
-    let mu = m.friction.mu();
     for l in 0..n {
         let (dx, dy) = (b.dx[l], b.dy[l]);
         let rsum = rsums[l];
@@ -252,7 +284,6 @@ where
             f_pressing += fc;
             b.bond[l] = bond;
         }
-        let mut tor = 0.0;
         if F::ON {
             // Relative tangential velocity at the contact, with rotation (eqs. 3–5).
             let mut vtx = vrx - vn * nx;
@@ -262,40 +293,61 @@ where
                 vtx += ny * wr;
                 vty -= nx * wr;
             }
-            // Cundall–Strack spring: integrate the elongation, keep it in the tangent plane.
-            let mut sx = shx[l] + vtx * dt;
-            let mut sy = shy[l] + vty * dt;
-            let shr_mag2 = sx * sx + sy * sy;
-            let rsht = sx * nx + sy * ny;
-            sx -= rsht * nx;
-            sy -= rsht * ny;
-            let (kt, c_t) = m.law.tangential(r, rsum, meff);
-            let fsx = -(kt * sx + c_t * vtx);
-            let fsy = -(kt * sy + c_t * vty);
-            let fs2 = fsx * fsx + fsy * fsy;
-            let cap = mu * f_pressing.abs();
-            // Coulomb: |f_t| ≤ μ|f_n|; a sliding spring slips to the length that gives the cap
-            // (an unstretched one just carries no force). Both outcomes are computed, one kept.
-            let slide = fs2 > cap * cap;
-            let ratio = cap / fs2.sqrt();
-            let ct = c_t / kt;
-            let sx_slip = ratio * (sx + ct * vtx) - ct * vtx;
-            let sy_slip = ratio * (sy + ct * vty) - ct * vty;
-            let (fsx, fsy, sx, sy) = match (slide, shr_mag2 != 0.0) {
-                (false, _) => (fsx, fsy, sx, sy),
-                (true, true) => (fsx * ratio, fsy * ratio, sx_slip, sy_slip),
-                (true, false) => (0.0, 0.0, sx, sy),
-            };
-            // Contact lost: the tangential spring is reset (paper, below eq. 4).
-            shx[l] = sx * on;
-            shy[l] = sy * on;
-            fx += fsx * on;
-            fy += fsy * on;
-            tor = (nx * fsy - ny * fsx) * on;
+            (b.nx[l], b.ny[l], b.r[l], b.on[l]) = (nx, ny, r, on);
+            (b.vtx[l], b.vty[l], b.press[l]) = (vtx, vty, f_pressing);
         }
         b.fx[l] = fx;
         b.fy[l] = fy;
-        b.tor[l] = tor;
+        b.tor[l] = 0.0;
+    }
+}
+
+/// Pass 2b: the Cundall–Strack spring with its dashpot and the Coulomb cap (eqs. 3–4).
+#[inline(always)]
+fn friction_laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, nl: &mut NeighborList, k0: usize, n: usize, dt: f64, b: &mut Block)
+where
+    L: ContactLaw,
+    F: Friction,
+{
+    let rsums = &nl.rsum[k0..k0 + n];
+    let meffs = &nl.meff[k0..k0 + n];
+    let shx = &mut nl.shear_x[k0..k0 + n];
+    let shy = &mut nl.shear_y[k0..k0 + n];
+    let mu = m.friction.mu();
+    for l in 0..n {
+        let (nx, ny, r, on) = (b.nx[l], b.ny[l], b.r[l], b.on[l]);
+        let (vtx, vty) = (b.vtx[l], b.vty[l]);
+        let (rsum, meff) = (rsums[l], meffs[l]);
+        // Cundall–Strack spring: integrate the elongation, keep it in the tangent plane.
+        let mut sx = shx[l] + vtx * dt;
+        let mut sy = shy[l] + vty * dt;
+        let shr_mag2 = sx * sx + sy * sy;
+        let rsht = sx * nx + sy * ny;
+        sx -= rsht * nx;
+        sy -= rsht * ny;
+        let (kt, c_t) = m.law.tangential(r, rsum, meff);
+        let fsx = -(kt * sx + c_t * vtx);
+        let fsy = -(kt * sy + c_t * vty);
+        let fs2 = fsx * fsx + fsy * fsy;
+        let cap = mu * b.press[l].abs();
+        // Coulomb: |f_t| ≤ μ|f_n|; a sliding spring slips to the length that gives the cap
+        // (an unstretched one just carries no force). Both outcomes are computed, one kept.
+        let slide = fs2 > cap * cap;
+        let ratio = cap / fs2.sqrt();
+        let ct = c_t / kt;
+        let sx_slip = ratio * (sx + ct * vtx) - ct * vtx;
+        let sy_slip = ratio * (sy + ct * vty) - ct * vty;
+        let (fsx, fsy, sx, sy) = match (slide, shr_mag2 != 0.0) {
+            (false, _) => (fsx, fsy, sx, sy),
+            (true, true) => (fsx * ratio, fsy * ratio, sx_slip, sy_slip),
+            (true, false) => (0.0, 0.0, sx, sy),
+        };
+        // Contact lost: the tangential spring is reset (paper, below eq. 4).
+        shx[l] = sx * on;
+        shy[l] = sy * on;
+        b.fx[l] += fsx * on;
+        b.fy[l] += fsy * on;
+        b.tor[l] = (nx * fsy - ny * fsx) * on;
     }
 }
 
