@@ -38,8 +38,8 @@ pub struct Block {
     fy: [f64; BLOCK],
     /// Tangential force's moment arm factor n × f_t (dyn); the disks' torques are −r · tor.
     tor: [f64; BLOCK],
-    /// Handed from the normal pass to the tangential one (friction only): unit normal, distance
-    /// (cm), touching (1/0), tangential velocity (cm/s) and the force pressing the surfaces (dyn).
+    /// Handed from loop to loop of the laws pass: unit normal, distance (cm), touching (1/0);
+    /// with friction, the tangential velocity (cm/s) and the force pressing the surfaces (dyn).
     nx: [f64; BLOCK],
     ny: [f64; BLOCK],
     r: [f64; BLOCK],
@@ -214,10 +214,11 @@ fn gather<C: Cohesion, R: Rotation>(w: &World, nl: &NeighborList, cohesion: &C, 
     }
 }
 
-/// Pass 2: the force laws, branch-free (selects only), one lane per pair, in two loops: the
-/// normal force (and the bond), then friction. Each loop's lanes are independent and its
-/// dependency chain (a square root and a division in each) is half the law's, so the CPU overlaps
-/// more lanes; the operations and their order are the one-loop law's (same bytes).
+/// Pass 2: the force laws, branch-free (selects only), one lane per pair, in three loops: the
+/// geometry (distance and unit normal), the normal force (and the bond), then friction. Each
+/// loop's lanes are independent and its dependency chain a part of the law's (the square roots
+/// and divisions are spread over them), so the CPU overlaps more lanes; the operations and their
+/// order are the one-loop law's (same bytes).
 #[inline(always)]
 fn laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, nl: &mut NeighborList, k0: usize, n: usize, dt: f64, b: &mut Block)
 where
@@ -229,6 +230,28 @@ where
     normal_laws::<L, F, C, R, G, D>(m, nl, k0, n, b);
     if F::ON {
         friction_laws::<L, F, C, R, G, D>(m, nl, k0, n, dt, b);
+    }
+}
+
+/// Pass 2a, first loop: each pair's distance, unit normal and contact (and the lane's largest
+/// overlap), for the laws after it: a square root and a division per lane, nothing else on
+/// their dependency chain.
+#[inline(always)]
+fn geometry(rsums: &[f64], n: usize, b: &mut Block) {
+    for l in 0..n {
+        let (dx, dy) = (b.dx[l], b.dy[l]);
+        let rsum = rsums[l];
+        let rsq = dx * dx + dy * dy;
+        let touching = rsq < rsum * rsum;
+        let r = rsq.sqrt();
+        let rinv = 1.0 / r;
+        // Unit normal, from j to i.
+        (b.nx[l], b.ny[l], b.r[l], b.on[l]) = (dx * rinv, dy * rinv, r, if touching { 1.0 } else { 0.0 });
+        // Largest δ/d̄ of the lane: δ/d̄ > δ_best/d̄_best without dividing (d̄ > 0).
+        let delta = rsum - r;
+        let larger = delta * b.best_rsum[l] > b.best_delta[l] * rsum;
+        b.best_delta[l] = if larger { delta } else { b.best_delta[l] };
+        b.best_rsum[l] = if larger { rsum } else { b.best_rsum[l] };
     }
 }
 
@@ -244,20 +267,12 @@ where
 {
     let rsums = &nl.rsum[k0..k0 + n];
     let meffs = &nl.meff[k0..k0 + n];
+    geometry(rsums, n, b);
     for l in 0..n {
         let (dx, dy) = (b.dx[l], b.dy[l]);
         let rsum = rsums[l];
-        let rsq = dx * dx + dy * dy;
-        let touching = rsq < rsum * rsum;
-        let on = if touching { 1.0 } else { 0.0 };
-        let r = rsq.sqrt();
-        let rinv = 1.0 / r;
-        let (nx, ny) = (dx * rinv, dy * rinv); // unit normal, from j to i
-        // Largest δ/d̄ of the lane: δ/d̄ > δ_best/d̄_best without dividing (d̄ > 0).
-        let delta = rsum - r;
-        let larger = delta * b.best_rsum[l] > b.best_delta[l] * rsum;
-        b.best_delta[l] = if larger { delta } else { b.best_delta[l] };
-        b.best_rsum[l] = if larger { rsum } else { b.best_rsum[l] };
+        let (nx, ny, r, on) = (b.nx[l], b.ny[l], b.r[l], b.on[l]);
+        let touching = on != 0.0;
         let (vrx, vry) = (b.dvx[l], b.dvy[l]);
         let vn = vrx * nx + vry * ny;
         let meff = meffs[l];
@@ -293,7 +308,6 @@ where
                 vtx += ny * wr;
                 vty -= nx * wr;
             }
-            (b.nx[l], b.ny[l], b.r[l], b.on[l]) = (nx, ny, r, on);
             (b.vtx[l], b.vty[l], b.press[l]) = (vtx, vty, f_pressing);
         }
         b.fx[l] = fx;
