@@ -47,6 +47,16 @@ pub struct Block {
     vtx: [f64; BLOCK],
     vty: [f64; BLOCK],
     press: [f64; BLOCK],
+    /// Handed from the spring loop to the Coulomb loop: the spring's elongation (cm) and force
+    /// (dyn) before the cap, |f|², the cap μ|f_n| (dyn), c_t/k_t (s), and |s|² before projection.
+    sx: [f64; BLOCK],
+    sy: [f64; BLOCK],
+    fsx: [f64; BLOCK],
+    fsy: [f64; BLOCK],
+    fs2: [f64; BLOCK],
+    cap: [f64; BLOCK],
+    ct: [f64; BLOCK],
+    smag2: [f64; BLOCK],
     /// Per lane, over all blocks of the step: the (δ, d̄) of the largest overlap ratio δ/d̄ seen,
     /// kept as a pair so the step divides once, not once per contact.
     best_delta: [f64; BLOCK],
@@ -87,6 +97,14 @@ impl Block {
             vtx: z,
             vty: z,
             press: z,
+            sx: z,
+            sy: z,
+            fsx: z,
+            fsy: z,
+            fs2: z,
+            cap: z,
+            ct: z,
+            smag2: z,
             best_delta: z,
             best_rsum: [1.0; BLOCK],
         }
@@ -328,8 +346,9 @@ where
     let shx = &mut nl.shear_x[k0..k0 + n];
     let shy = &mut nl.shear_y[k0..k0 + n];
     let mu = m.friction.mu();
+    // The spring, up to its force before the cap.
     for l in 0..n {
-        let (nx, ny, r, on) = (b.nx[l], b.ny[l], b.r[l], b.on[l]);
+        let (nx, ny, r) = (b.nx[l], b.ny[l], b.r[l]);
         let (vtx, vty) = (b.vtx[l], b.vty[l]);
         let (rsum, meff) = (rsums[l], meffs[l]);
         // Cundall–Strack spring: integrate the elongation, keep it in the tangent plane.
@@ -342,16 +361,24 @@ where
         let (kt, c_t) = m.law.tangential(r, rsum, meff);
         let fsx = -(kt * sx + c_t * vtx);
         let fsy = -(kt * sy + c_t * vty);
-        let fs2 = fsx * fsx + fsy * fsy;
-        let cap = mu * b.press[l].abs();
-        // Coulomb: |f_t| ≤ μ|f_n|; a sliding spring slips to the length that gives the cap
-        // (an unstretched one just carries no force). Both outcomes are computed, one kept.
+        (b.sx[l], b.sy[l], b.fsx[l], b.fsy[l]) = (sx, sy, fsx, fsy);
+        b.fs2[l] = fsx * fsx + fsy * fsy;
+        b.cap[l] = mu * b.press[l].abs();
+        b.ct[l] = c_t / kt;
+        b.smag2[l] = shr_mag2;
+    }
+    // Coulomb: |f_t| ≤ μ|f_n|; a sliding spring slips to the length that gives the cap (an
+    // unstretched one just carries no force). Both outcomes are computed, one kept.
+    for l in 0..n {
+        let (nx, ny, on) = (b.nx[l], b.ny[l], b.on[l]);
+        let (vtx, vty) = (b.vtx[l], b.vty[l]);
+        let (sx, sy, fsx, fsy) = (b.sx[l], b.sy[l], b.fsx[l], b.fsy[l]);
+        let (fs2, cap, ct) = (b.fs2[l], b.cap[l], b.ct[l]);
         let slide = fs2 > cap * cap;
         let ratio = cap / fs2.sqrt();
-        let ct = c_t / kt;
         let sx_slip = ratio * (sx + ct * vtx) - ct * vtx;
         let sy_slip = ratio * (sy + ct * vty) - ct * vty;
-        let (fsx, fsy, sx, sy) = match (slide, shr_mag2 != 0.0) {
+        let (fsx, fsy, sx, sy) = match (slide, b.smag2[l] != 0.0) {
             (false, _) => (fsx, fsy, sx, sy),
             (true, true) => (fsx * ratio, fsy * ratio, sx_slip, sy_slip),
             (true, false) => (0.0, 0.0, sx, sy),
