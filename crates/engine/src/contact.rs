@@ -6,7 +6,9 @@
 //! 2. **laws** (branch-free, so the compiler vectorises it): normal spring and dashpot, bond,
 //!    Cundall–Strack spring with the Coulomb cap. A listed pair that is not touching goes through
 //!    the same arithmetic with weight 0 — its force is 0 and its spring resets — and a sliding
-//!    contact is chosen by a select, not a branch;
+//!    contact is chosen by a select, not a branch. Four loops over the block (geometry, normal
+//!    force, spring, Coulomb cap), each holding part of the law's chain of square roots and
+//!    divisions, so the CPU overlaps more lanes than one long loop lets it (~15 % on Zen 2);
 //! 3. **scatter** (scalar, in pair order): forces and torques onto the disks.
 //!
 //! Pass 2 does, lane by lane, exactly the arithmetic a scalar loop would, in the same order
@@ -232,11 +234,11 @@ fn gather<C: Cohesion, R: Rotation>(w: &World, nl: &NeighborList, cohesion: &C, 
     }
 }
 
-/// Pass 2: the force laws, branch-free (selects only), one lane per pair, in three loops: the
-/// geometry (distance and unit normal), the normal force (and the bond), then friction. Each
-/// loop's lanes are independent and its dependency chain a part of the law's (the square roots
-/// and divisions are spread over them), so the CPU overlaps more lanes; the operations and their
-/// order are the one-loop law's (same bytes).
+/// Pass 2: the force laws, branch-free (selects only), one lane per pair, in four loops: the
+/// geometry (distance and unit normal), the normal force (and the bond), then friction's spring
+/// and its Coulomb cap. Each loop's lanes are independent and its dependency chain a part of the
+/// law's (the square roots and divisions are spread over them), so the CPU overlaps more lanes;
+/// the operations and their order are the one-loop law's (same bytes).
 #[inline(always)]
 fn laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, nl: &mut NeighborList, k0: usize, n: usize, dt: f64, b: &mut Block)
 where
