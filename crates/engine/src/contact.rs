@@ -20,7 +20,7 @@ use crate::law::{Cohesion, ContactLaw, Friction, Model, Rotation};
 use crate::neighbor::NeighborList;
 use crate::world::{wrap, World};
 
-/// Pairs per block: the block's scratch (~10 KB) stays in L1.
+/// Pairs per block: the block's scratch (28 arrays of 64 f64, ~14 KB) stays in L1.
 pub const BLOCK: usize = 64;
 
 /// Per-block scratch, one lane per pair; kept by the engine so a step allocates and clears nothing.
@@ -275,8 +275,8 @@ fn geometry(rsums: &[f64], n: usize, b: &mut Block) {
     }
 }
 
-/// Pass 2a: normal spring and dashpot (eq. 1) and the cohesion bond (eq. 6); with friction, what
-/// the tangential pass needs.
+/// Pass 2a: the geometry loop, then normal spring and dashpot (eq. 1) and the cohesion bond
+/// (eq. 6); with friction, what the tangential pass needs.
 #[inline(always)]
 fn normal_laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, nl: &NeighborList, k0: usize, n: usize, b: &mut Block)
 where
