@@ -543,10 +543,7 @@ pub fn main_slips(x: &[f64], h_noise: f64, size_fraction: f64, floor: f64, shoul
             // Rule 4: the rise to this drop's peak, and the loading stage after its trough (after
             // the last slip, what the record holds of it).
             let next = if i + 1 < main.len() { main[i + 1].peak } else { x.len() - 1 } - main[i].trough;
-            let rebound = d < rebound_fallback * r
-                && d < d_prev
-                && r < d_prev
-                && ((main[i].peak - main[i - 1].trough) as f64) < rebound_time * next as f64;
+            let rebound = is_rebound(r, d, d_prev, main[i].peak - main[i - 1].trough, next, rebound_fallback, rebound_time);
             if shoulder || ringing || rebound {
                 let (a, b) = (main[i - 1], main[i]);
                 // The first peak stays (the rebound is lower: r < d_prev); the lower trough is the
@@ -581,15 +578,11 @@ pub fn main_slips(x: &[f64], h_noise: f64, size_fraction: f64, floor: f64, shoul
         // bisection (a pass over all of them per main slip would be quadratic on long records).
         let first = candidates.partition_point(|c| c.peak <= settled);
         for c in &candidates[first..] {
-            if c.peak <= settled {
-                continue;
-            }
             if c.trough >= next_peak {
                 break;
             }
             let (r, d) = (x[c.peak] - x[settled], drop_of(x, c));
-            let early = ((c.peak - settled) as f64) < rebound_time * (next_peak - c.trough) as f64;
-            if d >= size_fraction * d_slip && d < rebound_fallback * r && d < d_slip && r < d_slip && early {
+            if d >= size_fraction * d_slip && is_rebound(r, d, d_slip, c.peak - settled, next_peak - c.trough, rebound_fallback, rebound_time) {
                 settled = c.trough;
             } else {
                 break;
@@ -603,6 +596,14 @@ pub fn main_slips(x: &[f64], h_noise: f64, size_fraction: f64, floor: f64, shoul
     let own = |c: &Event| main.iter().any(|m| c.peak == m.peak || (c.trough == m.trough && !(m.peak < c.peak && c.peak < m.trough)));
     let secondary = candidates.into_iter().filter(|c| !own(c)).collect();
     (main, secondary)
+}
+
+/// Rule 4's three tests of [`main_slips`]: a drop `d` after a rise `r` (taking `t_rise` samples) that
+/// follows a slip of drop `d_slip`, with `t_next` samples of loading after it, is that slip's
+/// rebound when it (a) undoes less than `fallback` of its rise, (b) is smaller than the slip and
+/// stays below its peak, and (c) rises in less than `time` times the loading stage after it.
+fn is_rebound(r: f64, d: f64, d_slip: f64, t_rise: usize, t_next: usize, fallback: f64, time: f64) -> bool {
+    d < fallback * r && d < d_slip && r < d_slip && (t_rise as f64) < time * t_next as f64
 }
 
 /// The signal's period from its autocorrelation (METHODS §2 and §7, "harmonic combs"): a periodic
