@@ -332,7 +332,10 @@ where
         }
         b.fx[l] = fx;
         b.fy[l] = fy;
-        b.tor[l] = 0.0;
+        // Without friction there is no torque (with it, the Coulomb loop writes it).
+        if !F::ON {
+            b.tor[l] = 0.0;
+        }
     }
 }
 
