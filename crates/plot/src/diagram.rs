@@ -274,8 +274,11 @@ where
             .label_style(("sans-serif", 12))
             .draw()
             .map_err(e)?;
-        c.draw_series(LineSeries::new(ex.t.iter().copied().zip(ex.f.iter().copied()), colour(ex.region).stroke_width(2))).map_err(e)?;
-        crate::axes::draw_legend(&key, &[(format!("F_res, region {}", ex.region), crate::axes::Mark::Line(colour(ex.region), 2))], 40)?;
+        // One pixel wide: plotters draws a wider polyline as a polygon with mitred joins and no
+        // miter limit, so a drop and rise within one pixel column (a contact spike of the grains'
+        // force) drew a spike far outside the chart, below its axis.
+        c.draw_series(LineSeries::new(ex.t.iter().copied().zip(ex.f.iter().copied()), colour(ex.region).stroke_width(1))).map_err(e)?;
+        crate::axes::draw_legend(&key, &[(format!("F_res, region {}", ex.region), crate::axes::Mark::Line(colour(ex.region), 1))], 40)?;
     }
     root.present().map_err(e)?;
     Ok(())
