@@ -113,6 +113,49 @@ impl Block {
     }
 }
 
+/// A stretch of the pair list as the kernel sees it: what it reads of each pair, and the history
+/// (springs, bonds) it updates. The whole list for one thread; a whole number of blocks of it for
+/// each thread of [`pair_contacts_threaded`] (their stretches are disjoint, so each owns its
+/// history).
+struct Pairs<'a> {
+    pi: &'a [u32],
+    pj: &'a [u32],
+    rsum: &'a [f64],
+    meff: &'a [f64],
+    shear_x: &'a mut [f64],
+    shear_y: &'a mut [f64],
+    bonded: &'a mut [bool],
+}
+
+impl<'a> Pairs<'a> {
+    fn of(nl: &'a mut NeighborList) -> Pairs<'a> {
+        Pairs {
+            pi: &nl.pi,
+            pj: &nl.pj,
+            rsum: &nl.rsum,
+            meff: &nl.meff,
+            shear_x: &mut nl.shear_x,
+            shear_y: &mut nl.shear_y,
+            bonded: &mut nl.bonded,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.pi.len()
+    }
+
+    /// The first k pairs and the rest.
+    fn split_at(self, k: usize) -> (Pairs<'a>, Pairs<'a>) {
+        let (sx0, sx1) = self.shear_x.split_at_mut(k);
+        let (sy0, sy1) = self.shear_y.split_at_mut(k);
+        let (b0, b1) = self.bonded.split_at_mut(k);
+        (
+            Pairs { pi: &self.pi[..k], pj: &self.pj[..k], rsum: &self.rsum[..k], meff: &self.meff[..k], shear_x: sx0, shear_y: sy0, bonded: b0 },
+            Pairs { pi: &self.pi[k..], pj: &self.pj[k..], rsum: &self.rsum[k..], meff: &self.meff[k..], shear_x: sx1, shear_y: sy1, bonded: b1 },
+        )
+    }
+}
+
 /// Zero every disk's force (and torque, with rotation) before the contacts are summed.
 #[inline(always)]
 pub fn clear_forces<R: Rotation>(w: &mut World) {
@@ -151,15 +194,21 @@ where
     // Disk i's force and torque are summed in registers over its consecutive pairs (the list is
     // sorted by i) and stored once: no read-modify-write chain through memory.
     let mut acc = Accumulator { cur: usize::MAX, ax: 0.0, ay: 0.0, at: 0.0 };
+    let mut p = Pairs::of(nl);
     let mut k0 = 0;
     while k0 < np {
         let n = BLOCK.min(np - k0);
-        gather::<C, R>(w, nl, &m.cohesion, k0, n, b);
-        laws(m, nl, k0, n, dt, b);
-        scatter::<C, R>(w, nl, k0, n, b, &mut acc);
+        gather::<C, R>(w, &p, &m.cohesion, k0, n, b);
+        laws(m, &mut p, k0, n, dt, b);
+        scatter::<C, R>(w, &mut p, k0, n, b, &mut acc);
         k0 += n;
     }
     acc.flush::<R>(&mut w.fx, &mut w.fy, &mut w.torque);
+    largest_overlap(b)
+}
+
+/// The largest δ/d̄ over a block's lanes (one division).
+fn largest_overlap(b: &Block) -> f64 {
     let (d, r) = (0..BLOCK).fold((0.0, 1.0), |(d, r), l| {
         if b.best_delta[l] * r > d * b.best_rsum[l] {
             (b.best_delta[l], b.best_rsum[l])
@@ -168,6 +217,210 @@ where
         }
     });
     d / r
+}
+
+/// What the threaded kernel ([`pair_contacts_threaded`]) keeps between steps: each thread's block
+/// scratch, every pair's force, and for each disk the pairs whose forces it sums, in the order
+/// the one-thread kernel adds them (rebuilt with the list).
+#[derive(Clone, Debug, Default)]
+pub struct Threaded {
+    blocks: Vec<Box<Block>>,
+    /// Each pair's force on i (dyn) and the tangential force's n × f_t (dyn), as the laws pass
+    /// leaves them in the block.
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+    tor: Vec<f64>,
+    /// The list build ([`NeighborList::builds`], pairs, disks) the orders below are for.
+    built_for: Option<(u64, usize, usize)>,
+    /// The pairs where disk d is the partner j, in pair order: `incoming[in_start[d]..in_start[d + 1]]`.
+    in_start: Vec<u32>,
+    incoming: Vec<u32>,
+    /// Disk d's own pairs (the list is sorted by i): `own_start[d]..own_start[d + 1]`.
+    own_start: Vec<u32>,
+}
+
+impl Threaded {
+    /// The orders for the list as last rebuilt (a counting sort of the pairs by j, which keeps
+    /// their order; and the runs of equal i).
+    fn refresh(&mut self, nl: &NeighborList, n: usize, threads: usize) {
+        let np = nl.pi.len();
+        if self.built_for != Some((nl.builds(), np, n)) {
+            self.in_start.clear();
+            self.in_start.resize(n + 1, 0);
+            for &j in &nl.pj {
+                self.in_start[j as usize + 1] += 1;
+            }
+            for d in 0..n {
+                self.in_start[d + 1] += self.in_start[d];
+            }
+            self.incoming.clear();
+            self.incoming.resize(np, 0);
+            let mut fill = self.in_start[..n].to_vec();
+            for (k, &j) in nl.pj.iter().enumerate() {
+                self.incoming[fill[j as usize] as usize] = k as u32;
+                fill[j as usize] += 1;
+            }
+            self.own_start.clear();
+            self.own_start.resize(n + 1, 0);
+            for &i in &nl.pi {
+                self.own_start[i as usize + 1] += 1;
+            }
+            for d in 0..n {
+                self.own_start[d + 1] += self.own_start[d];
+            }
+            self.built_for = Some((nl.builds(), np, n));
+        }
+        for v in [&mut self.fx, &mut self.fy, &mut self.tor] {
+            v.resize(np, 0.0);
+        }
+        self.blocks.resize_with(threads, Default::default);
+    }
+}
+
+/// [`pair_contacts`] on `threads` threads of `pool`, each step's bytes the same as one thread's
+/// (tested), whatever the thread count. Also zeroes the forces (no [`clear_forces`] needed).
+///
+/// Two passes. (1) The list cut into `threads` stretches of whole blocks: each thread gathers and
+/// applies the laws to its stretch's blocks, exactly as the one-thread kernel does (the blocks,
+/// hence the lanes, are the same) and keeps every pair's force. (2) The disks cut into `threads`
+/// ranges: each disk's force is summed in the one-thread kernel's order — first, from zero, the
+/// pairs where it is the partner j, in pair order (those all come before its own pairs, the
+/// list being sorted by i < j), then the sum of its own pairs, from zero — so the additions are
+/// the same IEEE operations in the same order. Every `isa` build gives the same bytes too: each
+/// thread's work is compiled for `isa`.
+#[allow(clippy::too_many_arguments)]
+pub fn pair_contacts_threaded<L, F, C, R, G, D>(
+    w: &mut World,
+    nl: &mut NeighborList,
+    t: &mut Threaded,
+    m: &Model<L, F, C, R, G, D>,
+    dt: f64,
+    pool: &rayon::ThreadPool,
+    threads: usize,
+    isa: crate::isa::Isa,
+) -> f64
+where
+    L: ContactLaw,
+    F: Friction,
+    C: Cohesion,
+    R: Rotation,
+    G: Sync,
+    D: Sync,
+{
+    assert!(nl.is_built_for(w) && w.is_consistent(), "neighbour list is stale: rebuild it after changing the world");
+    let (np, n) = (nl.pi.len(), w.len());
+    t.refresh(nl, n, threads);
+    let Threaded { blocks, fx: pfx, fy: pfy, tor: ptor, in_start, incoming, own_start, .. } = t;
+    // (1) Each thread's stretch of whole blocks and its share of the per-pair forces.
+    let nblocks = np.div_ceil(BLOCK);
+    let mut stretches = Vec::with_capacity(threads);
+    let (mut rest, mut fxr, mut fyr, mut torr) = (Pairs::of(nl), &mut pfx[..], &mut pfy[..], &mut ptor[..]);
+    let mut taken = 0;
+    for c in 0..threads {
+        let end = ((c + 1) * nblocks / threads * BLOCK).min(np);
+        let k = end - taken;
+        let (p, r) = rest.split_at(k);
+        let (a, fxr2) = fxr.split_at_mut(k);
+        let (b, fyr2) = fyr.split_at_mut(k);
+        let (q, torr2) = torr.split_at_mut(k);
+        stretches.push((p, a, b, q));
+        (rest, fxr, fyr, torr, taken) = (r, fxr2, fyr2, torr2, end);
+    }
+    let world: &World = w;
+    pool.scope(|s| {
+        for ((p, fx, fy, tor), b) in stretches.into_iter().zip(blocks.iter_mut()) {
+            s.spawn(move |_| isa.run(#[inline(always)] || stretch_forces(world, p, m, dt, b, fx, fy, tor)));
+        }
+    });
+    // (2) Each thread's range of disks.
+    let (pfx, pfy, ptor, in_start, incoming, own_start) = (&pfx[..], &pfy[..], &ptor[..], &in_start[..], &incoming[..], &own_start[..]);
+    let rad = &w.radius[..];
+    let per = n.div_ceil(threads).max(1);
+    pool.scope(|s| {
+        let ranges = w.fx.chunks_mut(per).zip(w.fy.chunks_mut(per)).zip(w.torque.chunks_mut(per)).enumerate();
+        for (c, ((fx, fy), tq)) in ranges {
+            s.spawn(move |_| {
+                isa.run(
+                    #[inline(always)]
+                    || {
+                        for (o, d) in (c * per..c * per + fx.len()).enumerate() {
+                            let r = rad[d];
+                            let (mut sx, mut sy, mut st) = (0.0, 0.0, 0.0);
+                            for &k in &incoming[in_start[d] as usize..in_start[d + 1] as usize] {
+                                let k = k as usize;
+                                sx -= pfx[k];
+                                sy -= pfy[k];
+                                if R::ON {
+                                    st -= r * ptor[k];
+                                }
+                            }
+                            let own = own_start[d] as usize..own_start[d + 1] as usize;
+                            if !own.is_empty() {
+                                let (mut ax, mut ay, mut at) = (0.0, 0.0, 0.0);
+                                for k in own {
+                                    ax += pfx[k];
+                                    ay += pfy[k];
+                                    if R::ON {
+                                        at -= r * ptor[k];
+                                    }
+                                }
+                                sx += ax;
+                                sy += ay;
+                                st += at;
+                            }
+                            fx[o] = sx;
+                            fy[o] = sy;
+                            if R::ON {
+                                tq[o] = st;
+                            }
+                        }
+                    },
+                )
+            });
+        }
+    });
+    // The largest overlap: lane by lane over the threads' blocks in list order, as one thread's
+    // block sees them.
+    let mut all = Block::new();
+    for b in blocks.iter() {
+        for l in 0..BLOCK {
+            if b.best_delta[l] * all.best_rsum[l] > all.best_delta[l] * b.best_rsum[l] {
+                (all.best_delta[l], all.best_rsum[l]) = (b.best_delta[l], b.best_rsum[l]);
+            }
+        }
+    }
+    largest_overlap(&all)
+}
+
+/// Pass (1) of [`pair_contacts_threaded`] over one stretch: the one-thread kernel's gather and
+/// laws, block by block, each pair's force kept.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn stretch_forces<L, F, C, R, G, D>(w: &World, mut p: Pairs<'_>, m: &Model<L, F, C, R, G, D>, dt: f64, b: &mut Block, fx: &mut [f64], fy: &mut [f64], tor: &mut [f64])
+where
+    L: ContactLaw,
+    F: Friction,
+    C: Cohesion,
+    R: Rotation,
+{
+    b.best_delta = [0.0; BLOCK];
+    b.best_rsum = [1.0; BLOCK];
+    let np = p.len();
+    let mut k0 = 0;
+    while k0 < np {
+        let n = BLOCK.min(np - k0);
+        gather::<C, R>(w, &p, &m.cohesion, k0, n, b);
+        laws(m, &mut p, k0, n, dt, b);
+        fx[k0..k0 + n].copy_from_slice(&b.fx[..n]);
+        fy[k0..k0 + n].copy_from_slice(&b.fy[..n]);
+        if R::ON {
+            tor[k0..k0 + n].copy_from_slice(&b.tor[..n]);
+        }
+        if C::ON {
+            keep_bonds(&mut p, k0, n, b);
+        }
+        k0 += n;
+    }
 }
 
 struct Accumulator {
@@ -213,8 +466,8 @@ fn at_mut(v: &mut [f64], i: usize) -> &mut f64 {
 
 /// Pass 1: relative position (minimum image in x) and velocity of each pair, j to i.
 #[inline(always)]
-fn gather<C: Cohesion, R: Rotation>(w: &World, nl: &NeighborList, cohesion: &C, k0: usize, n: usize, b: &mut Block) {
-    let (pi, pj) = (&nl.pi[k0..k0 + n], &nl.pj[k0..k0 + n]);
+fn gather<C: Cohesion, R: Rotation>(w: &World, p: &Pairs<'_>, cohesion: &C, k0: usize, n: usize, b: &mut Block) {
+    let (pi, pj) = (&p.pi[k0..k0 + n], &p.pj[k0..k0 + n]);
     let len = w.length;
     let (x, y, vx, vy, om, rad) = (&w.x[..], &w.y[..], &w.vx[..], &w.vy[..], &w.omega[..], &w.radius[..]);
     for l in 0..n {
@@ -228,7 +481,7 @@ fn gather<C: Cohesion, R: Rotation>(w: &World, nl: &NeighborList, cohesion: &C, 
         }
         if C::ON {
             b.range[l] = cohesion.range(at(rad, i), at(rad, j));
-            b.bond[l] = if nl.bonded[k0 + l] { 1.0 } else { 0.0 };
+            b.bond[l] = if p.bonded[k0 + l] { 1.0 } else { 0.0 };
             b.grains[l] = if j < w.n_mobile { 1.0 } else { 0.0 };
         }
     }
@@ -240,16 +493,16 @@ fn gather<C: Cohesion, R: Rotation>(w: &World, nl: &NeighborList, cohesion: &C, 
 /// law's (the square roots and divisions are spread over them), so the CPU overlaps more lanes;
 /// the operations and their order are the one-loop law's (same bytes).
 #[inline(always)]
-fn laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, nl: &mut NeighborList, k0: usize, n: usize, dt: f64, b: &mut Block)
+fn laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, p: &mut Pairs<'_>, k0: usize, n: usize, dt: f64, b: &mut Block)
 where
     L: ContactLaw,
     F: Friction,
     C: Cohesion,
     R: Rotation,
 {
-    normal_laws::<L, F, C, R, G, D>(m, nl, k0, n, b);
+    normal_laws::<L, F, C, R, G, D>(m, p, k0, n, b);
     if F::ON {
-        friction_laws::<L, F, C, R, G, D>(m, nl, k0, n, dt, b);
+        friction_laws::<L, F, C, R, G, D>(m, p, k0, n, dt, b);
     }
 }
 
@@ -278,15 +531,15 @@ fn geometry(rsums: &[f64], n: usize, b: &mut Block) {
 /// Pass 2a: the geometry loop, then normal spring and dashpot (eq. 1) and the cohesion bond
 /// (eq. 6); with friction, what the tangential pass needs.
 #[inline(always)]
-fn normal_laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, nl: &NeighborList, k0: usize, n: usize, b: &mut Block)
+fn normal_laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, p: &Pairs<'_>, k0: usize, n: usize, b: &mut Block)
 where
     L: ContactLaw,
     F: Friction,
     C: Cohesion,
     R: Rotation,
 {
-    let rsums = &nl.rsum[k0..k0 + n];
-    let meffs = &nl.meff[k0..k0 + n];
+    let rsums = &p.rsum[k0..k0 + n];
+    let meffs = &p.meff[k0..k0 + n];
     geometry(rsums, n, b);
     for l in 0..n {
         let (dx, dy) = (b.dx[l], b.dy[l]);
@@ -341,15 +594,15 @@ where
 
 /// Pass 2b: the Cundall–Strack spring with its dashpot and the Coulomb cap (eqs. 3–4).
 #[inline(always)]
-fn friction_laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, nl: &mut NeighborList, k0: usize, n: usize, dt: f64, b: &mut Block)
+fn friction_laws<L, F, C, R, G, D>(m: &Model<L, F, C, R, G, D>, p: &mut Pairs<'_>, k0: usize, n: usize, dt: f64, b: &mut Block)
 where
     L: ContactLaw,
     F: Friction,
 {
-    let rsums = &nl.rsum[k0..k0 + n];
-    let meffs = &nl.meff[k0..k0 + n];
-    let shx = &mut nl.shear_x[k0..k0 + n];
-    let shy = &mut nl.shear_y[k0..k0 + n];
+    let rsums = &p.rsum[k0..k0 + n];
+    let meffs = &p.meff[k0..k0 + n];
+    let shx = &mut p.shear_x[k0..k0 + n];
+    let shy = &mut p.shear_y[k0..k0 + n];
     let mu = m.friction.mu();
     // The spring, up to its force before the cap.
     for l in 0..n {
@@ -401,13 +654,13 @@ where
 #[inline(always)]
 fn scatter<C: Cohesion, R: Rotation>(
     w: &mut World,
-    nl: &mut NeighborList,
+    p: &mut Pairs<'_>,
     k0: usize,
     n: usize,
     b: &Block,
     acc: &mut Accumulator,
 ) {
-    let (pi, pj) = (&nl.pi[k0..k0 + n], &nl.pj[k0..k0 + n]);
+    let (pi, pj) = (&p.pi[k0..k0 + n], &p.pj[k0..k0 + n]);
     let rad = &w.radius[..];
     let (fxs, fys, tqs) = (&mut w.fx[..], &mut w.fy[..], &mut w.torque[..]);
     for l in 0..n {
@@ -428,9 +681,15 @@ fn scatter<C: Cohesion, R: Rotation>(
         }
     }
     if C::ON {
-        for l in 0..n {
-            nl.bonded[k0 + l] = b.bond[l] != 0.0;
-        }
+        keep_bonds(p, k0, n, b);
+    }
+}
+
+/// The block's bonds back into the history (cohesion only).
+#[inline(always)]
+fn keep_bonds(p: &mut Pairs<'_>, k0: usize, n: usize, b: &Block) {
+    for l in 0..n {
+        p.bonded[k0 + l] = b.bond[l] != 0.0;
     }
 }
 
@@ -481,8 +740,9 @@ where
     let mut k0 = 0;
     while k0 < np {
         let n = BLOCK.min(np - k0);
-        gather::<C, R>(w, &history, &m.cohesion, k0, n, &mut b);
-        laws(m, &mut history, k0, n, dt, &mut b);
+        let mut p = Pairs::of(&mut history);
+        gather::<C, R>(w, &p, &m.cohesion, k0, n, &mut b);
+        laws(m, &mut p, k0, n, dt, &mut b);
         for l in 0..n {
             let k = k0 + l;
             let (dx, dy, rsum) = (b.dx[l], b.dy[l], nl.rsum[k]);

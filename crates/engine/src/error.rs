@@ -48,6 +48,8 @@ pub enum RunError {
     Packing { reason: String },
     #[error("stopped by the output sink: {reason}")]
     Sink { reason: String },
+    #[error("cannot start {threads} threads for the pair kernel: {reason}")]
+    Threads { threads: usize, reason: String },
 }
 
 /// Any engine failure.

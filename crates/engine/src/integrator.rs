@@ -49,6 +49,11 @@ pub struct Engine {
     block: Box<crate::contact::Block>,
     /// 1/I of each disk, from the world's masses and radii at construction.
     inv_inertia: Vec<f64>,
+    /// Threads of the pair kernel (1: the one-thread kernel, no pool) and what the threaded
+    /// kernel keeps ([`crate::contact::pair_contacts_threaded`]; the same bytes either way).
+    threads: usize,
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    threaded: Box<crate::contact::Threaded>,
 }
 
 impl Engine {
@@ -72,7 +77,32 @@ impl Engine {
             forces_current: false,
             isa: Isa::detect(),
             block: Default::default(),
+            threads: 1,
+            pool: None,
+            threaded: Default::default(),
         }
+    }
+
+    /// Threads of the pair kernel (speed only: any count gives the same bytes). 1, the default,
+    /// runs the one-thread kernel; more pay only on large cells (README, "Threads inside one
+    /// cell"). Sweeps keep one thread per cell.
+    pub fn set_threads(&mut self, threads: usize) -> Result<(), RunError> {
+        if threads <= 1 {
+            (self.threads, self.pool) = (1, None);
+            return Ok(());
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|k| format!("slipmap-pairs-{k}"))
+            .build()
+            .map_err(|e| RunError::Threads { threads, reason: e.to_string() })?;
+        (self.threads, self.pool) = (threads, Some(std::sync::Arc::new(pool)));
+        Ok(())
+    }
+
+    /// Threads of the pair kernel ([`Engine::set_threads`]).
+    pub fn threads(&self) -> usize {
+        self.threads
     }
 
     /// The disks and the cover.
@@ -198,6 +228,7 @@ impl Engine {
     pub(crate) fn with_world(&self, world: World, history: &[PairHistory]) -> Engine {
         let mut e = Engine::new(world, self.dt, self.neighbors.skin(), self.neighbors.bond_range());
         e.max_overlap = self.max_overlap;
+        (e.threads, e.pool) = (self.threads, self.pool.clone());
         e.restore_history(history);
         e
     }
@@ -480,9 +511,15 @@ impl Engine {
         D: Drive,
         T: Timer,
     {
-        crate::contact::clear_forces::<R>(&mut self.world);
-        timer.lap(Stage::ClearForces);
-        let worst = crate::contact::pair_contacts(&mut self.world, &mut self.neighbors, &mut self.block, m, self.dt);
+        let worst = match &self.pool {
+            None => {
+                crate::contact::clear_forces::<R>(&mut self.world);
+                timer.lap(Stage::ClearForces);
+                crate::contact::pair_contacts(&mut self.world, &mut self.neighbors, &mut self.block, m, self.dt)
+            }
+            // The threaded kernel writes every disk's force itself.
+            Some(pool) => crate::contact::pair_contacts_threaded(&mut self.world, &mut self.neighbors, &mut self.threaded, m, self.dt, pool, self.threads, self.isa),
+        };
         self.max_overlap = self.max_overlap.max(worst);
         if worst > self.overlap_limit {
             return Err(self.overlap_error(m));

@@ -455,6 +455,49 @@ fn every_instruction_set_gives_the_same_bytes() {
     }
 }
 
+#[test]
+fn every_thread_count_gives_the_same_bytes() {
+    // The threaded pair kernel (contact.rs, `pair_contacts_threaded`) sums each disk's forces in
+    // the one-thread kernel's order, so any thread count gives bit-identical states: with every
+    // effect on (friction with sliding, rotation, cohesion forming and breaking, gravity), and
+    // without rotation and cohesion (the torque left alone, no bonds). Thread counts that cut
+    // the list into uneven stretches (3, 7) and more threads than blocks (the 24-disk gas).
+    let law = anchor_hooke();
+    let bits = |w: &World| -> Vec<u64> {
+        [&w.x(), &w.y(), &w.vx(), &w.vy(), &w.omega(), &w.fx(), &w.fy(), &w.torque()].iter().flat_map(|v| v.iter().map(|f| f.to_bits())).collect()
+    };
+    for (n, seed) in [(200, 5), (24, 6)] {
+        let (disks, len) = gas(n, seed, 0.4);
+        let all = model(law, Coulomb { mu: 0.5 }, PaperCohesion { k: 300.0, range_fraction: 0.1 }, Spin, Weight { g: 20.0 }, still());
+        let plain = model(law, Coulomb { mu: 0.5 }, NoCohesion, NoSpin, Weight { g: 20.0 }, still());
+        let run_all = |threads: usize| -> (World, f64) {
+            let mut e = Engine::new(World::new(len, &disks, 1.0), 4.8537e-3 / 50.0, 0.2 * D, 0.1 * D);
+            e.set_threads(threads).unwrap();
+            e.run(&all, 4000, u64::MAX, &mut NullSink).unwrap();
+            let ov = e.max_overlap();
+            (e.into_world(), ov)
+        };
+        let run_plain = |threads: usize| -> (World, f64) {
+            let mut e = Engine::new(World::new(len, &disks, 1.0), 4.8537e-3 / 50.0, 0.2 * D, 0.0);
+            e.set_threads(threads).unwrap();
+            e.run(&plain, 4000, u64::MAX, &mut NullSink).unwrap();
+            let ov = e.max_overlap();
+            (e.into_world(), ov)
+        };
+        let (one, ov1) = run_all(1);
+        let (one_plain, ovp1) = run_plain(1);
+        assert!(ov1 > 0.0 && ovp1 > 0.0, "the gas must collide for the test to mean anything");
+        for threads in [2, 3, 7] {
+            let (w, ov) = run_all(threads);
+            assert!(bits(&w) == bits(&one), "{n} disks, every effect: {threads} threads differ from one");
+            assert_eq!(ov.to_bits(), ov1.to_bits(), "{n} disks: largest overlap with {threads} threads");
+            let (w, ov) = run_plain(threads);
+            assert!(bits(&w) == bits(&one_plain), "{n} disks, no rotation or cohesion: {threads} threads differ from one");
+            assert_eq!(ov.to_bits(), ovp1.to_bits(), "{n} disks, no rotation: largest overlap with {threads} threads");
+        }
+    }
+}
+
 /// A hand-rolled velocity Verlet over the mobile disks around the engine's pair kernel, so a test
 /// can add an external force and look at each pair's spring before and after the kernel.
 struct Bench<L, F, C, Ro> {

@@ -26,6 +26,32 @@ fn same_scene_and_seed_give_identical_signal_bytes() {
 }
 
 #[test]
+fn the_pair_kernels_threads_change_no_byte_of_the_signal() {
+    // A cell with its cover, spring drive and cohesion: the signal rows and the final state with
+    // the threaded pair kernel (2 and 3 threads) are the one-thread kernel's, to the byte.
+    let scene = small(&["drive.kc_g_s2=10.0", "drive.rate_d_s=20.0", "cohesion.enabled=true"]);
+    let plan = Plan::new(&scene, None).unwrap();
+    let packing = prepare(&plan).unwrap();
+    let run = |threads: usize| {
+        let mut engine = slipmap_engine::engine_from_packing(&plan, &packing).unwrap();
+        engine.set_threads(threads).unwrap();
+        assert_eq!(engine.threads(), threads);
+        let mut sink = CsvSink::new(Vec::new());
+        slipmap_engine::shear_engine(&plan, &mut engine, &mut sink).unwrap();
+        let w = engine.world();
+        let state: Vec<u64> = [w.x(), w.y(), w.vx(), w.vy(), w.fx(), w.fy()].iter().flat_map(|v| v.iter().map(|f| f.to_bits())).collect();
+        (sink.into_inner(), state)
+    };
+    let one = run(1);
+    assert!(one.0.len() > 1000);
+    for threads in [2, 3] {
+        let got = run(threads);
+        assert!(got.0 == one.0, "{threads} threads: the signal differs from one thread's");
+        assert!(got.1 == one.1, "{threads} threads: the final state differs from one thread's");
+    }
+}
+
+#[test]
 fn timing_the_stages_changes_no_byte_and_times_every_stage_that_runs() {
     // Cohesion and a spring drive, with frames watched every 70 steps: the profiled run (stage
     // timers compiled in) and the plain one (no timer calls) must give the same rows and state.

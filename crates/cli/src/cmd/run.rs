@@ -50,6 +50,11 @@ pub struct RunArgs {
     /// seconds per stage, their total, and ns per disk-step. The signal is the same, to the byte.
     #[arg(long)]
     pub profile: bool,
+    /// Threads inside this run's pair kernel (count, >= 1). The signal is the same, to the byte,
+    /// whatever N; more than one pays only on cells of thousands of disks (README, "Threads
+    /// inside one cell"). The preparation runs on one.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub threads: usize,
 }
 
 /// A plan estimated above this (s on one core) is run, but with a warning naming its cost.
@@ -99,6 +104,8 @@ struct RunRecord<'a> {
     steps_per_s: f64,
     particle_steps_per_s: f64,
     neighbor_builds: u64,
+    /// Threads of the shear's pair kernel (`--threads`).
+    threads: usize,
     max_overlap_prepare_d: f64,
     max_overlap_shear_d: f64,
     /// With --profile: where the shear's time went.
@@ -128,6 +135,9 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     let plan = Plan::new(&scene, a.scene.steps).map_err(input_error)?;
     if a.dump_every == Some(0) {
         return Err(input_error(anyhow!("--dump-every 0: expected a number of steps >= 1")));
+    }
+    if a.threads == 0 {
+        return Err(input_error(anyhow!("--threads 0: expected a number of threads >= 1")));
     }
     if a.dump_contacts && a.dump_every.is_none() {
         return Err(input_error(anyhow!("--dump-contacts: the contacts are dumped with the frames; add --dump-every N (steps)")));
@@ -163,6 +173,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
     let mut csv = CsvSink::new(BufWriter::new(file));
     let mut progress = Progress::new(show, plan.preflight.shear_steps, plan.preflight.dt_s);
     let mut engine = engine_from_packing(&plan, &packing)?;
+    engine.set_threads(a.threads)?;
     let create = |name: &str| -> Result<BufWriter<fs::File>, Failure> {
         let p = a.out.join(name);
         Ok(BufWriter::new(fs::File::create(&p).map_err(|e| place(e, &p))?))
@@ -244,6 +255,7 @@ pub fn run(a: RunArgs) -> Result<(), Failure> {
         steps_per_s: steps as f64 / shear_wall.max(1e-9),
         particle_steps_per_s: (steps as f64 * plan.disks() as f64) / shear_wall.max(1e-9),
         neighbor_builds: builds,
+        threads: a.threads,
         max_overlap_prepare_d: packing.max_overlap_d,
         max_overlap_shear_d: ov,
         stages: timer.map(|t| StageProfile::new(t.times, steps, plan.disks())),
