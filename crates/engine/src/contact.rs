@@ -226,10 +226,9 @@ fn largest_overlap(b: &Block) -> f64 {
 pub struct Threaded {
     blocks: Vec<Box<Block>>,
     /// Each pair's force on i (dyn) and the tangential force's n × f_t (dyn), as the laws pass
-    /// leaves them in the block.
-    fx: Vec<f64>,
-    fy: Vec<f64>,
-    tor: Vec<f64>,
+    /// leaves them in the block: one record per pair, so the second pass, which reads a disk's
+    /// incoming pairs scattered over the list, loads one cache line per pair, not three.
+    force: Vec<[f64; 3]>,
     /// The list build ([`NeighborList::builds`], pairs, disks) the orders below are for.
     built_for: Option<(u64, usize, usize)>,
     /// The pairs where disk d is the partner j, in pair order: `incoming[in_start[d]..in_start[d + 1]]`.
@@ -270,9 +269,7 @@ impl Threaded {
             }
             self.built_for = Some((nl.builds(), np, n));
         }
-        for v in [&mut self.fx, &mut self.fy, &mut self.tor] {
-            v.resize(np, 0.0);
-        }
+        self.force.resize(np, [0.0; 3]);
         self.blocks.resize_with(threads, Default::default);
     }
 }
@@ -310,30 +307,28 @@ where
     assert!(nl.is_built_for(w) && w.is_consistent(), "neighbour list is stale: rebuild it after changing the world");
     let (np, n) = (nl.pi.len(), w.len());
     t.refresh(nl, n, threads);
-    let Threaded { blocks, fx: pfx, fy: pfy, tor: ptor, in_start, incoming, own_start, .. } = t;
+    let Threaded { blocks, force, in_start, incoming, own_start, .. } = t;
     // (1) Each thread's stretch of whole blocks and its share of the per-pair forces.
     let nblocks = np.div_ceil(BLOCK);
     let mut stretches = Vec::with_capacity(threads);
-    let (mut rest, mut fxr, mut fyr, mut torr) = (Pairs::of(nl), &mut pfx[..], &mut pfy[..], &mut ptor[..]);
+    let (mut rest, mut forces) = (Pairs::of(nl), &mut force[..]);
     let mut taken = 0;
     for c in 0..threads {
         let end = ((c + 1) * nblocks / threads * BLOCK).min(np);
         let k = end - taken;
         let (p, r) = rest.split_at(k);
-        let (a, fxr2) = fxr.split_at_mut(k);
-        let (b, fyr2) = fyr.split_at_mut(k);
-        let (q, torr2) = torr.split_at_mut(k);
-        stretches.push((p, a, b, q));
-        (rest, fxr, fyr, torr, taken) = (r, fxr2, fyr2, torr2, end);
+        let (f, f2) = forces.split_at_mut(k);
+        stretches.push((p, f));
+        (rest, forces, taken) = (r, f2, end);
     }
     let world: &World = w;
     pool.scope(|s| {
-        for ((p, fx, fy, tor), b) in stretches.into_iter().zip(blocks.iter_mut()) {
-            s.spawn(move |_| isa.run(#[inline(always)] || stretch_forces(world, p, m, dt, b, fx, fy, tor)));
+        for ((p, f), b) in stretches.into_iter().zip(blocks.iter_mut()) {
+            s.spawn(move |_| isa.run(#[inline(always)] || stretch_forces(world, p, m, dt, b, f)));
         }
     });
     // (2) Each thread's range of disks.
-    let (pfx, pfy, ptor, in_start, incoming, own_start) = (&pfx[..], &pfy[..], &ptor[..], &in_start[..], &incoming[..], &own_start[..]);
+    let (force, in_start, incoming, own_start) = (&force[..], &in_start[..], &incoming[..], &own_start[..]);
     let rad = &w.radius[..];
     let per = n.div_ceil(threads).max(1);
     pool.scope(|s| {
@@ -347,21 +342,21 @@ where
                             let r = rad[d];
                             let (mut sx, mut sy, mut st) = (0.0, 0.0, 0.0);
                             for &k in &incoming[in_start[d] as usize..in_start[d + 1] as usize] {
-                                let k = k as usize;
-                                sx -= pfx[k];
-                                sy -= pfy[k];
+                                let [fx, fy, tor] = force[k as usize];
+                                sx -= fx;
+                                sy -= fy;
                                 if R::ON {
-                                    st -= r * ptor[k];
+                                    st -= r * tor;
                                 }
                             }
                             let own = own_start[d] as usize..own_start[d + 1] as usize;
                             if !own.is_empty() {
                                 let (mut ax, mut ay, mut at) = (0.0, 0.0, 0.0);
-                                for k in own {
-                                    ax += pfx[k];
-                                    ay += pfy[k];
+                                for &[fx, fy, tor] in &force[own] {
+                                    ax += fx;
+                                    ay += fy;
                                     if R::ON {
-                                        at -= r * ptor[k];
+                                        at -= r * tor;
                                     }
                                 }
                                 sx += ax;
@@ -396,7 +391,7 @@ where
 /// laws, block by block, each pair's force kept.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn stretch_forces<L, F, C, R, G, D>(w: &World, mut p: Pairs<'_>, m: &Model<L, F, C, R, G, D>, dt: f64, b: &mut Block, fx: &mut [f64], fy: &mut [f64], tor: &mut [f64])
+fn stretch_forces<L, F, C, R, G, D>(w: &World, mut p: Pairs<'_>, m: &Model<L, F, C, R, G, D>, dt: f64, b: &mut Block, force: &mut [[f64; 3]])
 where
     L: ContactLaw,
     F: Friction,
@@ -411,10 +406,8 @@ where
         let n = BLOCK.min(np - k0);
         gather::<C, R>(w, &p, &m.cohesion, k0, n, b);
         laws(m, &mut p, k0, n, dt, b);
-        fx[k0..k0 + n].copy_from_slice(&b.fx[..n]);
-        fy[k0..k0 + n].copy_from_slice(&b.fy[..n]);
-        if R::ON {
-            tor[k0..k0 + n].copy_from_slice(&b.tor[..n]);
+        for (l, f) in force[k0..k0 + n].iter_mut().enumerate() {
+            *f = [b.fx[l], b.fy[l], if R::ON { b.tor[l] } else { 0.0 }];
         }
         if C::ON {
             keep_bonds(&mut p, k0, n, b);
