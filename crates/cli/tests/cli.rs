@@ -62,6 +62,29 @@ fn run_writes_the_signal_with_its_exact_header_and_a_run_record() {
 }
 
 #[test]
+fn threads_change_no_byte_of_the_signal_and_zero_threads_is_refused() {
+    let dir = tmp("threads");
+    let scene = small_scene(&dir);
+    let run = |threads: &str| {
+        let out = dir.join(format!("t{threads}"));
+        let o = slipmap(&["run", "--scene", scene.to_str().unwrap(), "--kc", "10", "--rate", "5", "--threads", threads, "--out", out.to_str().unwrap(), "--quiet"]);
+        (o, out)
+    };
+    let (o, one) = run("1");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (o, two) = run("2");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let signal = |d: &Path| std::fs::read(d.join("signal.csv")).unwrap();
+    assert!(signal(&one).len() > 1000);
+    assert!(signal(&one) == signal(&two), "--threads 2 changed the signal");
+    let record: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(two.join("run.json")).unwrap()).unwrap();
+    assert_eq!(record["threads"], 2);
+    let (o, _) = run("0");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--threads 0") && stderr(&o).contains(">= 1"), "{}", stderr(&o));
+}
+
+#[test]
 fn steps_zero_prepares_and_stops_and_the_packing_cache_is_reused() {
     let dir = tmp("steps0");
     let scene = small_scene(&dir);

@@ -20,7 +20,9 @@
 //! not in the compiled step. Every run of a scene's model — the preparation's stages, the shear,
 //! the benchmarks — goes through one entry point, [`Engine::run_scene`], with a [`Run`] saying
 //! how many steps, in what chunks, what looks at the state between them, and whether the
-//! step's named stages are timed ([`profile`]).
+//! step's named stages are timed ([`profile`]). One large cell can spread its pair kernel over
+//! threads ([`Engine::set_threads`]); each disk's forces are summed in the one-thread order, so
+//! the bytes are the same whatever the thread count.
 //!
 //! ```
 //! use slipmap_engine::{prepare, shear, Plan, Scene, SignalBuffer};
