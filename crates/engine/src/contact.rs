@@ -244,14 +244,7 @@ impl Threaded {
     fn refresh(&mut self, nl: &NeighborList, n: usize, threads: usize) {
         let np = nl.pi.len();
         if self.built_for != Some((nl.builds(), np, n)) {
-            self.in_start.clear();
-            self.in_start.resize(n + 1, 0);
-            for &j in &nl.pj {
-                self.in_start[j as usize + 1] += 1;
-            }
-            for d in 0..n {
-                self.in_start[d + 1] += self.in_start[d];
-            }
+            starts_of(&nl.pj, n, &mut self.in_start);
             self.incoming.clear();
             self.incoming.resize(np, 0);
             let mut fill = self.in_start[..n].to_vec();
@@ -259,18 +252,24 @@ impl Threaded {
                 self.incoming[fill[j as usize] as usize] = k as u32;
                 fill[j as usize] += 1;
             }
-            self.own_start.clear();
-            self.own_start.resize(n + 1, 0);
-            for &i in &nl.pi {
-                self.own_start[i as usize + 1] += 1;
-            }
-            for d in 0..n {
-                self.own_start[d + 1] += self.own_start[d];
-            }
+            starts_of(&nl.pi, n, &mut self.own_start);
             self.built_for = Some((nl.builds(), np, n));
         }
         self.force.resize(np, [0.0; 3]);
         self.blocks.resize_with(threads, Default::default);
+    }
+}
+
+/// `starts[d]..starts[d + 1]`: where disk d's entries would sit in `disks` sorted (a counting
+/// sort's offsets; n + 1 of them).
+fn starts_of(disks: &[u32], n: usize, starts: &mut Vec<u32>) {
+    starts.clear();
+    starts.resize(n + 1, 0);
+    for &d in disks {
+        starts[d as usize + 1] += 1;
+    }
+    for d in 0..n {
+        starts[d + 1] += starts[d];
     }
 }
 
