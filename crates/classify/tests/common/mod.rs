@@ -37,8 +37,16 @@ pub fn region(label: &str, file: &Path, id: &str) -> Region {
 }
 
 /// The labels by eye in `dir/labels.csv`: (id, label, reason).
+#[allow(dead_code)] // tests/eyes.rs reads both files through `labels_in`
 pub fn labels(dir: &Path) -> Vec<(String, Region, String)> {
-    let file = dir.join("labels.csv");
+    labels_in(dir, "labels.csv")
+}
+
+/// The labels by eye in `dir/name` (`labels.csv`, or `labels-second.csv` of the second labeller):
+/// (id, label, reason).
+#[allow(dead_code)] // not every test file reads the second labeller's file
+pub fn labels_in(dir: &Path, name: &str) -> Vec<(String, Region, String)> {
+    let file = dir.join(name);
     let text = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
     text.lines()
         .skip(1)

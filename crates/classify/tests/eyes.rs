@@ -1,0 +1,138 @@
+//! Two pairs of eyes (issue 11 items 6 and 8): every by-eye gallery (tests/gallery, tests/cells,
+//! tests/simcal) was labelled a second time, from the same plots and the same LABELLING.md, by a
+//! second labeller who saw neither the first labeller's labels nor any classifier's answer
+//! (`labels-second.csv`; README, "Two labellers"). Both are helper agents of one kind with one
+//! brief, so their agreement says how firmly the definitions and the plots fix a label. The first
+//! labels stay the galleries' labels; the second say how far the eye agrees with itself, which
+//! bounds what agreement with one labeller can mean, and pick out the signals both eyes read alike.
+//!
+//! `cargo test --release -p slipmap-classify --test eyes -- --include-ignored --nocapture` prints,
+//! per gallery, the labellers' agreement and Cohen's κ, their confusion, and the classifier's
+//! agreement with each labeller and with the signals on which both agree.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use slipmap_classify::{classify, Region, Thresholds};
+
+/// The galleries and how many signals each holds.
+const GALLERIES: [(&str, usize); 3] = [("gallery", 53), ("cells", 86), ("simcal", 87)];
+
+/// The outcomes in the order the confusion tables use.
+const OUTCOMES: [Region; 7] = [Region::I, Region::II, Region::III, Region::IV, Region::V, Region::Steady, Region::Undetermined];
+
+fn dir(name: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests")).join(name)
+}
+
+/// (id, first label, second label), in id order; panics naming the file when the two files do
+/// not list the same signals once each.
+fn both(name: &str) -> Vec<(String, Region, Region)> {
+    let d = dir(name);
+    let once = |file: &str| {
+        let mut m = BTreeMap::new();
+        for (id, label, reason) in common::labels_in(&d, file) {
+            assert!(!reason.trim().is_empty(), "{name}/{file}: {id} has no reason");
+            assert!(m.insert(id.clone(), label).is_none(), "{name}/{file}: {id} is labelled twice");
+        }
+        m
+    };
+    let (first, second) = (once("labels.csv"), once("labels-second.csv"));
+    assert_eq!(
+        first.keys().collect::<Vec<_>>(),
+        second.keys().collect::<Vec<_>>(),
+        "{name}: labels.csv and labels-second.csv list different signals"
+    );
+    first.into_iter().map(|(id, a)| { let b = second[&id]; (id, a, b) }).collect()
+}
+
+fn index(r: Region) -> usize {
+    OUTCOMES.iter().position(|o| *o == r).expect("every outcome is in OUTCOMES")
+}
+
+/// Cohen's κ of two labellings: (p_o − p_e) / (1 − p_e), p_e from the two labellers' own shares.
+fn kappa(pairs: &[(Region, Region)]) -> f64 {
+    let n = pairs.len() as f64;
+    let (mut a, mut b) = ([0.0; 7], [0.0; 7]);
+    for &(x, y) in pairs {
+        a[index(x)] += 1.0;
+        b[index(y)] += 1.0;
+    }
+    let po = pairs.iter().filter(|(x, y)| x == y).count() as f64 / n;
+    let pe: f64 = a.iter().zip(&b).map(|(x, y)| x / n * y / n).sum();
+    (po - pe) / (1.0 - pe)
+}
+
+#[test]
+fn both_labellers_labelled_every_signal_of_every_gallery_once() {
+    for (name, n) in GALLERIES {
+        assert_eq!(both(name).len(), n, "{name}");
+    }
+}
+
+#[test]
+fn kappa_is_one_for_identical_labels_and_zero_for_independent_ones() {
+    let same = [(Region::I, Region::I), (Region::II, Region::II), (Region::V, Region::V)];
+    assert!((kappa(&same) - 1.0).abs() < 1e-12);
+    // Each labeller half I, half II, crossed evenly: agreement 1/2 is what chance gives.
+    let chance = [(Region::I, Region::I), (Region::I, Region::II), (Region::II, Region::I), (Region::II, Region::II)];
+    assert!(kappa(&chance).abs() < 1e-12);
+}
+
+/// The report (a diagnostic: it classifies every signal, so it is meant for a release build).
+#[test]
+#[ignore = "report: cargo test --release -p slipmap-classify --test eyes -- --include-ignored --nocapture"]
+fn two_labellers_and_the_classifier() {
+    let th = Thresholds::default();
+    println!("| gallery | signals | eyes agree | κ | both decided, agree | classifier = first | classifier = second | classifier on the signals both eyes agree on | at confidence ≥ 0.9 right there |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut details = Vec::new();
+    for (name, _) in GALLERIES {
+        let rows = both(name);
+        let n = rows.len();
+        let eyes: Vec<(Region, Region)> = rows.iter().map(|r| (r.1, r.2)).collect();
+        let agree = eyes.iter().filter(|(a, b)| a == b).count();
+        let decided: Vec<_> = eyes.iter().filter(|(a, b)| *a != Region::Undetermined && *b != Region::Undetermined).collect();
+        let decided_agree = decided.iter().filter(|(a, b)| a == b).count();
+        let (mut c_first, mut c_second, mut consensus, mut c_consensus, mut sure, mut sure_right) = (0, 0, 0, 0, 0, 0);
+        let mut confusion = [[0usize; 7]; 7];
+        let mut split = Vec::new();
+        for (id, a, b) in &rows {
+            confusion[index(*a)][index(*b)] += 1;
+            let r = classify(&common::read(&dir(name), id), &th);
+            c_first += usize::from(r.region == *a);
+            c_second += usize::from(r.region == *b);
+            if a == b {
+                consensus += 1;
+                c_consensus += usize::from(r.region == *a);
+                if r.region != Region::Undetermined && r.confidence >= 0.9 {
+                    sure += 1;
+                    sure_right += usize::from(r.region == *a);
+                }
+            } else {
+                split.push(format!("{id} {a}/{b} (classifier {} {:.2})", r.region, r.confidence));
+            }
+        }
+        let pct = |k: usize, of: usize| format!("{k} of {of} ({:.0} %)", 100.0 * k as f64 / of.max(1) as f64);
+        println!(
+            "| {name} | {n} | {} | {:.2} | {} | {} | {} | {} | {} |",
+            pct(agree, n),
+            kappa(&eyes),
+            pct(decided_agree, decided.len()),
+            pct(c_first, n),
+            pct(c_second, n),
+            pct(c_consensus, consensus),
+            pct(sure_right, sure)
+        );
+        details.push((name, confusion, split));
+    }
+    for (name, confusion, split) in details {
+        println!("\n{name}: rows the first labeller, columns the second ({})", OUTCOMES.map(|o| o.to_string()).join(", "));
+        for (o, row) in OUTCOMES.iter().zip(confusion) {
+            println!("  {o:>12}: {}", row.map(|k| format!("{k:>3}")).join(""));
+        }
+        println!("  the eyes differ on: {}", split.join("; "));
+    }
+}
