@@ -81,6 +81,49 @@ fn kappa_is_one_for_identical_labels_and_zero_for_independent_ones() {
     assert!(kappa(&chance).abs() < 1e-12);
 }
 
+/// Each signal's kind from the gallery's manifest: the `signal` column (grains, grains-lowpass,
+/// spring) of the cell galleries, `force_column` of the simulated gallery.
+fn kinds(name: &str) -> BTreeMap<String, String> {
+    let file = dir(name).join("manifest.csv");
+    let text = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |c: &str| header.iter().position(|h| *h == c);
+    let kind = col("signal").or(col("force_column")).unwrap_or_else(|| panic!("{}: no column signal or force_column", file.display()));
+    lines.filter(|l| !l.trim().is_empty()).map(|l| l.split(',').collect::<Vec<_>>()).map(|v| (v[0].to_string(), v[kind].to_string())).collect()
+}
+
+/// One signal: its kind, the two labels by eye, the classifier's label and confidence.
+struct Row {
+    kind: String,
+    first: Region,
+    second: Region,
+    region: Region,
+    confidence: f64,
+}
+
+/// One line of the report's table, over `rows`.
+fn line(what: &str, rows: &[&Row]) -> String {
+    let n = rows.len();
+    let eyes: Vec<(Region, Region)> = rows.iter().map(|r| (r.first, r.second)).collect();
+    let agree = eyes.iter().filter(|(a, b)| a == b).count();
+    let decided: Vec<_> = eyes.iter().filter(|(a, b)| *a != Region::Undetermined && *b != Region::Undetermined).collect();
+    let decided_agree = decided.iter().filter(|(a, b)| a == b).count();
+    let consensus: Vec<_> = rows.iter().filter(|r| r.first == r.second).collect();
+    let sure: Vec<_> = consensus.iter().filter(|r| r.region != Region::Undetermined && r.confidence >= 0.9).collect();
+    let pct = |k: usize, of: usize| format!("{k} of {of} ({:.0} %)", 100.0 * k as f64 / of.max(1) as f64);
+    format!(
+        "| {what} | {n} | {} | {:.2} | {} | {} | {} | {} | {} |",
+        pct(agree, n),
+        kappa(&eyes),
+        pct(decided_agree, decided.len()),
+        pct(rows.iter().filter(|r| r.region == r.first).count(), n),
+        pct(rows.iter().filter(|r| r.region == r.second).count(), n),
+        pct(consensus.iter().filter(|r| r.region == r.first).count(), consensus.len()),
+        pct(sure.iter().filter(|r| r.region == r.first).count(), sure.len())
+    )
+}
+
 /// The report (a diagnostic: it classifies every signal, so it is meant for a release build).
 #[test]
 #[ignore = "report: cargo test --release -p slipmap-classify --test eyes -- --include-ignored --nocapture"]
@@ -90,42 +133,28 @@ fn two_labellers_and_the_classifier() {
     println!("|---|---|---|---|---|---|---|---|---|");
     let mut details = Vec::new();
     for (name, _) in GALLERIES {
-        let rows = both(name);
-        let n = rows.len();
-        let eyes: Vec<(Region, Region)> = rows.iter().map(|r| (r.1, r.2)).collect();
-        let agree = eyes.iter().filter(|(a, b)| a == b).count();
-        let decided: Vec<_> = eyes.iter().filter(|(a, b)| *a != Region::Undetermined && *b != Region::Undetermined).collect();
-        let decided_agree = decided.iter().filter(|(a, b)| a == b).count();
-        let (mut c_first, mut c_second, mut consensus, mut c_consensus, mut sure, mut sure_right) = (0, 0, 0, 0, 0, 0);
+        let kinds = kinds(name);
         let mut confusion = [[0usize; 7]; 7];
         let mut split = Vec::new();
-        for (id, a, b) in &rows {
-            confusion[index(*a)][index(*b)] += 1;
-            let r = classify(&common::read(&dir(name), id), &th);
-            c_first += usize::from(r.region == *a);
-            c_second += usize::from(r.region == *b);
-            if a == b {
-                consensus += 1;
-                c_consensus += usize::from(r.region == *a);
-                if r.region != Region::Undetermined && r.confidence >= 0.9 {
-                    sure += 1;
-                    sure_right += usize::from(r.region == *a);
+        let rows: Vec<Row> = both(name)
+            .into_iter()
+            .map(|(id, first, second)| {
+                confusion[index(first)][index(second)] += 1;
+                let r = classify(&common::read(&dir(name), &id), &th);
+                if first != second {
+                    split.push(format!("{id} {first}/{second} (classifier {} {:.2})", r.region, r.confidence));
                 }
-            } else {
-                split.push(format!("{id} {a}/{b} (classifier {} {:.2})", r.region, r.confidence));
-            }
+                let kind = kinds.get(&id).unwrap_or_else(|| panic!("{name}/manifest.csv: no {id}")).clone();
+                Row { kind, first, second, region: r.region, confidence: r.confidence }
+            })
+            .collect();
+        println!("{}", line(name, &rows.iter().collect::<Vec<_>>()));
+        let mut kinds: Vec<&String> = rows.iter().map(|r| &r.kind).collect();
+        kinds.sort();
+        kinds.dedup();
+        for k in kinds {
+            println!("{}", line(&format!("{name}: {k}"), &rows.iter().filter(|r| &r.kind == k).collect::<Vec<_>>()));
         }
-        let pct = |k: usize, of: usize| format!("{k} of {of} ({:.0} %)", 100.0 * k as f64 / of.max(1) as f64);
-        println!(
-            "| {name} | {n} | {} | {:.2} | {} | {} | {} | {} | {} |",
-            pct(agree, n),
-            kappa(&eyes),
-            pct(decided_agree, decided.len()),
-            pct(c_first, n),
-            pct(c_second, n),
-            pct(c_consensus, consensus),
-            pct(sure_right, sure)
-        );
         details.push((name, confusion, split));
     }
     for (name, confusion, split) in details {
