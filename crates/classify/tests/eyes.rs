@@ -135,7 +135,7 @@ fn two_labellers_and_the_classifier() {
     for (name, _) in GALLERIES {
         let kinds = kinds(name);
         let mut confusion = [[0usize; 7]; 7];
-        let mut split = Vec::new();
+        let (mut split, mut missed) = (Vec::new(), Vec::new());
         let rows: Vec<Row> = both(name)
             .into_iter()
             .map(|(id, first, second)| {
@@ -143,6 +143,8 @@ fn two_labellers_and_the_classifier() {
                 let r = classify(&common::read(&dir(name), &id), &th);
                 if first != second {
                     split.push(format!("{id} {first}/{second} (classifier {} {:.2})", r.region, r.confidence));
+                } else if r.region != first {
+                    missed.push(format!("{id} {first} (classifier {} {:.2})", r.region, r.confidence));
                 }
                 let kind = kinds.get(&id).unwrap_or_else(|| panic!("{name}/manifest.csv: no {id}")).clone();
                 Row { kind, first, second, region: r.region, confidence: r.confidence }
@@ -155,13 +157,14 @@ fn two_labellers_and_the_classifier() {
         for k in kinds {
             println!("{}", line(&format!("{name}: {k}"), &rows.iter().filter(|r| &r.kind == k).collect::<Vec<_>>()));
         }
-        details.push((name, confusion, split));
+        details.push((name, confusion, split, missed));
     }
-    for (name, confusion, split) in details {
+    for (name, confusion, split, missed) in details {
         println!("\n{name}: rows the first labeller, columns the second ({})", OUTCOMES.map(|o| o.to_string()).join(", "));
         for (o, row) in OUTCOMES.iter().zip(confusion) {
             println!("  {o:>12}: {}", row.map(|k| format!("{k:>3}")).join(""));
         }
         println!("  the eyes differ on: {}", split.join("; "));
+        println!("  both eyes agree and the classifier does not: {}", missed.join("; "));
     }
 }
