@@ -23,7 +23,7 @@ if [ -n "$prev" ] && [ ! -d "$out/cells" ]; then
   mkdir -p "$out"
   cp -r "$prev/cells" "$prev/packings" "$prev/sweep.json" "$out/" 2>/dev/null || true
 fi
-"$slipmap" sweep "${SWEEP:-$top/sweeps/nightly.toml}" --out "$out" --fidelity "${FIDELITY:-quick}" --jobs "${JOBS:-$(nproc)}" --quiet --plot
+"$slipmap" sweep "${SWEEP:-$top/sweeps/nightly.toml}" --out "$out" --fidelity "${FIDELITY:-quick}" --jobs "${JOBS:-$(nproc)}" --plot
 if [ -n "$prev" ]; then
   "$slipmap" diff "$prev" "$out" --out "$out"
 else

@@ -365,6 +365,27 @@ fn refinement_is_deterministic_and_adds_cells_only_between_differing_neighbours(
     assert!(stderr(&o).contains("--refine 1 with --shard"), "{}", stderr(&o));
 }
 
+/// A sweep logged to a file (stderr not a terminal, as under nohup, cron or Slurm) says how far it
+/// is in plain lines; `--quiet` says nothing; a rerun with nothing to run announces no round.
+#[test]
+fn a_log_gets_progress_lines_and_quiet_gets_none() {
+    let dir = tmp("log");
+    let sweep = tiny(&dir, "tiny");
+    let out = dir.join("out");
+    let o = slipmap(&["sweep", sweep.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("tiny: 6 of 6 seed cells to run in this round (0 already stored)"), "{e}");
+    assert!(e.contains("tiny: 6/6 seed cells of the round, 0 running, "), "{e}");
+    assert!(e.contains(" so far, ETA 0s"), "{e}");
+    let again = slipmap(&["sweep", sweep.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert!(!stderr(&again).contains("cells to run"), "{}", stderr(&again));
+    let quiet = run_sweep(&sweep, &dir.join("quiet"), &["--jobs", "2"]);
+    assert!(quiet.status.success(), "{}", stderr(&quiet));
+    assert!(!stderr(&quiet).contains("cells"), "{}", stderr(&quiet));
+}
+
 #[test]
 fn dry_run_prints_the_adaptive_seeds_worst_case() {
     let dir = tmp("dry");
