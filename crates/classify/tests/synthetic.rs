@@ -535,9 +535,25 @@ fn simulated_outcomes(th: &Thresholds) -> Vec<Outcome> {
     o
 }
 
+/// The held-out cell gallery (tests/cells), scored where its two labellers agree (labels.csv and
+/// labels-second.csv, tests/eyes.rs): never fitted on, and free of the eye's own borderline calls.
+fn held_out_outcomes(th: &Thresholds) -> Vec<Outcome> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("cells");
+    let second: std::collections::HashMap<String, Region> = common::labels_in(&dir, "labels-second.csv").into_iter().map(|(id, eye, _)| (id, eye)).collect();
+    common::labels(&dir)
+        .into_iter()
+        .filter(|(id, eye, _)| second.get(id) == Some(eye))
+        .map(|(id, eye, _)| {
+            let r = classify(&common::read(&dir, &id), th);
+            Outcome { truth: eye, got: r.region, confidence: r.confidence, family: "cells", seed: 0 }
+        })
+        .collect()
+}
+
 /// Draws the reliability plot of the README (docs/reliability.png): stated confidence (bins of
-/// 0.1) against the observed accuracy on the evaluation set and on the simulated calibration
-/// galleries (agreement with the eye), with the number of labels per bin.
+/// 0.1) against the observed accuracy on the evaluation set, on the simulated calibration
+/// galleries (agreement with the eye) and on the held-out cells where both eyes agree, with the
+/// number of labels per bin.
 #[test]
 #[ignore = "writes crates/classify/docs/reliability.png; run with --ignored"]
 fn draw_reliability_plot() {
@@ -545,6 +561,7 @@ fn draw_reliability_plot() {
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, include_bytes!("../../plot/assets/DejaVuSans.ttf"));
     let o = outcomes(EVALUATION, &Thresholds::default());
     let sim = simulated_outcomes(&Thresholds::default());
+    let held = held_out_outcomes(&Thresholds::default());
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs");
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("reliability.png");
@@ -562,7 +579,13 @@ fn draw_reliability_plot() {
         .unwrap()
         .label("perfect calibration")
         .legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], BLACK.mix(0.5)));
-    for (outcomes, colour, name) in [(&o, BLUE, "synthetic families, evaluation set (600 signals)"), (&sim, RED, "simulated galleries by eye (gallery + simcal, 140; fitted on)")] {
+    let green = RGBColor(0, 140, 60);
+    let held_name = format!("figures' cells held out, where two eyes agree ({}; never fitted on)", held.len());
+    for (outcomes, colour, name) in [
+        (&o, BLUE, "synthetic families, evaluation set (600 signals)"),
+        (&sim, RED, "simulated galleries by eye (gallery + simcal, 140; fitted on)"),
+        (&held, green, held_name.as_str()),
+    ] {
         let pts: Vec<(f64, f64, usize)> = reliability(outcomes).iter().filter(|b| b.1 > 0).map(|&(lo, n, right)| (lo + 0.05, right as f64 / n as f64, n)).collect();
         c.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), colour.stroke_width(2))).unwrap();
         c.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 5, colour.filled())))
