@@ -27,25 +27,9 @@ fn dir(name: &str) -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests")).join(name)
 }
 
-/// (id, first label, second label), in id order; panics naming the file when the two files do
-/// not list the same signals once each.
+/// (id, first label, second label), in id order (`common::both_labels`).
 fn both(name: &str) -> Vec<(String, Region, Region)> {
-    let d = dir(name);
-    let once = |file: &str| {
-        let mut m = BTreeMap::new();
-        for (id, label, reason) in common::labels_in(&d, file) {
-            assert!(!reason.trim().is_empty(), "{name}/{file}: {id} has no reason");
-            assert!(m.insert(id.clone(), label).is_none(), "{name}/{file}: {id} is labelled twice");
-        }
-        m
-    };
-    let (first, second) = (once("labels.csv"), once("labels-second.csv"));
-    assert_eq!(
-        first.keys().collect::<Vec<_>>(),
-        second.keys().collect::<Vec<_>>(),
-        "{name}: labels.csv and labels-second.csv list different signals"
-    );
-    first.into_iter().map(|(id, a)| { let b = second[&id]; (id, a, b) }).collect()
+    common::both_labels(&dir(name))
 }
 
 fn index(r: Region) -> usize {

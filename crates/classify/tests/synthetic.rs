@@ -539,10 +539,9 @@ fn simulated_outcomes(th: &Thresholds) -> Vec<Outcome> {
 /// labels-second.csv, tests/eyes.rs): never fitted on, and free of the eye's own borderline calls.
 fn held_out_outcomes(th: &Thresholds) -> Vec<Outcome> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("cells");
-    let second: std::collections::HashMap<String, Region> = common::labels_in(&dir, "labels-second.csv").into_iter().map(|(id, eye, _)| (id, eye)).collect();
-    common::labels(&dir)
+    common::both_labels(&dir)
         .into_iter()
-        .filter(|(id, eye, _)| second.get(id) == Some(eye))
+        .filter(|(_, first, second)| first == second)
         .map(|(id, eye, _)| {
             let r = classify(&common::read(&dir, &id), th);
             Outcome { truth: eye, got: r.region, confidence: r.confidence, family: "cells", seed: 0 }

@@ -58,3 +58,26 @@ pub fn labels_in(dir: &Path, name: &str) -> Vec<(String, Region, String)> {
         })
         .collect()
 }
+
+/// Both labellers' labels of `dir` (labels.csv, labels-second.csv): (id, first, second), in id
+/// order; panics naming the file when a label has no reason, a signal is labelled twice, or the
+/// two files do not list the same signals.
+#[allow(dead_code)] // read by tests/eyes.rs and the reliability plot of tests/synthetic.rs
+pub fn both_labels(dir: &Path) -> Vec<(String, Region, Region)> {
+    let once = |file: &str| {
+        let mut m = std::collections::BTreeMap::new();
+        for (id, label, reason) in labels_in(dir, file) {
+            assert!(!reason.trim().is_empty(), "{}/{file}: {id} has no reason", dir.display());
+            assert!(m.insert(id.clone(), label).is_none(), "{}/{file}: {id} is labelled twice", dir.display());
+        }
+        m
+    };
+    let (first, second) = (once("labels.csv"), once("labels-second.csv"));
+    assert_eq!(
+        first.keys().collect::<Vec<_>>(),
+        second.keys().collect::<Vec<_>>(),
+        "{}: labels.csv and labels-second.csv list different signals",
+        dir.display()
+    );
+    first.into_iter().map(|(id, a)| (id.clone(), a, second[&id])).collect()
+}
