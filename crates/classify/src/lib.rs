@@ -91,7 +91,13 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// the loading starts, after a rebound or ringing swing absorbed into the slip before it
 /// (`Event::settled`); the confidence map is refitted on the galleries' new labels (the unanimous
 /// kind unchanged, 28 of 29).
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.12";
+/// 2.13: short records (`Thresholds::min_short_events` and the fields after it): five to seven
+/// main slips, or a period held five to eight times, are judged where the statistic lies beyond
+/// its threshold by 1.645 of its own standard errors (the autocorrelation by Fisher's z, the
+/// interval CV, the mean shape distance), else undetermined as before; a start transient may be
+/// dropped when `min_short_periods` periods follow it (was `min_periods`); the confidence map
+/// refitted (unanimous kind 31 of 32).
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.13";
 
 /// The calibration of the confidence on simulated signals (classifier 2.9; README, "Confidence"):
 /// (largest dissent, confidence). The dissent is `1 − stability`, the share of the analyses (10
@@ -99,13 +105,13 @@ pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.12";
 /// of evidence, fixed before the fit: unanimous (less than half of one of the 11 analyses
 /// dissents), one to four analyses dissent, more. Each kind's confidence is the share of its labels
 /// that agree with the eye on the union of the two simulated calibration galleries (tests/gallery
-/// and tests/simcal; classifier 2.12's labels and stabilities): 28 of 29, 33 of 48, 5 of 18
-/// (2.11's: 28 of 29, 32 of 47, 6 of 20; 2.8's labels, the map of 2.9–2.10: 28 of 29, 27 of 48,
-/// 5 of 19). Fitted
+/// and tests/simcal; classifier 2.13's labels and stabilities): 31 of 32, 34 of 52, 4 of 15
+/// (2.12's: 28 of 29, 33 of 48, 5 of 18; 2.11's: 28 of 29, 32 of 47, 6 of 20; 2.8's labels, the
+/// map of 2.9–2.10: 28 of 29, 27 of 48, 5 of 19). Fitted
 /// on one gallery and scored on the other, the unanimous labels are right 12 of 13 (fit on the
-/// gallery, 16 of 16) and 16 of 16 (fit on simcal, 12 of 13). On the synthetic families the two
+/// gallery, 19 of 19) and 19 of 19 (fit on simcal, 12 of 13). On the synthetic families the two
 /// lower kinds are right more often than they say (the map is conservative there).
-pub const CONFIDENCE_CALIBRATION: [(f64, f64); 3] = [(0.5 / 11.0, 28.0 / 29.0), (4.5 / 11.0, 33.0 / 48.0), (1.0, 5.0 / 18.0)];
+pub const CONFIDENCE_CALIBRATION: [(f64, f64); 3] = [(0.5 / 11.0, 31.0 / 32.0), (4.5 / 11.0, 34.0 / 52.0), (1.0, 4.0 / 15.0)];
 
 /// The confidence of a determined label of stability `stability` (0–1): its evidence kind's
 /// share of labels right on simulated signals ([`CONFIDENCE_CALIBRATION`]). 0 stays 0.
@@ -265,6 +271,20 @@ pub struct Thresholds {
     pub min_events: usize,
     pub min_cycles: usize,
     pub min_periods: f64,
+    /// Short records (classifier 2.13): with fewer main slips than `min_events` (periods than
+    /// `min_periods`) but at least these many, a judgement is made only where its statistic lies
+    /// beyond its threshold by `short_margin_z` of its own sampling error: the autocorrelation at
+    /// the period by Fisher's z over the periods held, the interval CV by its standard error at
+    /// the threshold (c·√(1/2n + c²/n) over n intervals, c = `interval_cv`), the shape spread by
+    /// the standard error of the mean distance. Between the two counts the eye still decides (the simulated galleries' spring
+    /// forces: five to seven cycles of a quick cell), and so may the classifier where the few
+    /// cycles it has cannot be on the other side of the threshold.
+    pub min_short_events: usize,
+    pub min_short_periods: f64,
+    /// … and a shape (or curvature) judgement on a short record needs this many cycles.
+    pub min_short_cycles: usize,
+    /// One-sided normal quantile of the short-record margin (1.645: 95 %).
+    pub short_margin_z: f64,
     /// One cycle (undetermined): the stage before the first main slip, or after the last, is
     /// longer than this many times the longest interval between main slips — the record's
     /// stick-slip cycle is at least that long, and what the main slips cut is something smaller
@@ -329,6 +349,10 @@ impl Default for Thresholds {
             min_events: 8,
             min_cycles: 6,
             min_periods: 8.0,
+            min_short_events: 5,
+            min_short_periods: 5.0,
+            min_short_cycles: 4,
+            short_margin_z: 1.645,
             lone_stage: 3.0,
         }
     }
@@ -502,6 +526,9 @@ struct Measures {
     /// a small cycle's normalised shape carries its noise; 1 when folded).
     dists: Vec<(f64, f64)>,
     folded: bool,
+    /// Judged by the short-record rules ([`Thresholds::min_short_events`]): folded at a period held
+    /// fewer than `min_periods` times, or cut at fewer than `min_events` main slips.
+    short: bool,
     stages: Vec<StageFit>,
     fluctuation: f64,
     slip_to_noise: f64,
@@ -648,8 +675,16 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
     // On the denoised signal (impulsive spikes would swamp the autocorrelation's lag 0) and on the
     // raw one (a filter may erase a coarsely sampled period): the stronger of the two.
     let periodicity = stronger(features::periodicity(&x, th.min_periods), raw_periodicity.clone());
-    let folded = periodicity.as_ref().is_some_and(|q| q.at_period > th.autocorrelation);
-    let slow = if folded { None } else { features::periodicity(&x, th.min_periods / 2.0).filter(|q| q.at_period > th.autocorrelation) };
+    let folded_long = periodicity.as_ref().is_some_and(|q| q.at_period > th.autocorrelation);
+    let slow = if folded_long { None } else { features::periodicity(&x, th.min_periods / 2.0).filter(|q| q.at_period > th.autocorrelation) };
+    // A short record's period (classifier 2.13): held `min_short_periods` to `min_periods` times,
+    // its autocorrelation above the threshold by `short_margin_z` standard errors. It is then the
+    // record's period, folded as a long record's is.
+    let held = |q: &Periodicity| x.len() as f64 / q.period;
+    let short_period = slow.as_ref().is_some_and(|q| held(q) >= th.min_short_periods && fisher_z(q.at_period, held(q), th.autocorrelation) > th.short_margin_z);
+    let (periodicity, slow) = if short_period { (slow, None) } else { (periodicity, slow) };
+    let folded = folded_long || short_period;
+    let short = short_period || (!folded && main.len() < th.min_events);
     let all_intervals: Vec<f64> = main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
     let (events_per_cycle, dists, intervals) = if let (true, Some(q)) = (folded, &periodicity) {
         let med = features::quantile(&all_intervals, 0.5);
@@ -676,7 +711,7 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
     let noise_level = if level != 0.0 { sigma_raw / level.abs() } else { f64::INFINITY };
     let slips: Vec<f64> = main.iter().filter_map(|e| features::slip_samples(&x, e)).collect();
     let slip_samples = features::quantile(&slips, 0.5);
-    Measures { x, half, sigma, spread, main, secondary, periodicity, slow, intervals, events_per_cycle, dists, folded, stages, fluctuation, slip_to_noise, noise_level, trend, drops, slip_samples }
+    Measures { x, half, sigma, spread, main, secondary, periodicity, slow, intervals, events_per_cycle, dists, folded, short, stages, fluctuation, slip_to_noise, noise_level, trend, drops, slip_samples }
 }
 
 /// Classify a uniformly sampled signal: the slips' direction first
@@ -943,9 +978,7 @@ fn analyse(signal: &ShearSignal, th: &Thresholds) -> Report {
 /// when the record is not periodic, the probability that a slower cycle it holds 4–8 times is not
 /// real (see the body).
 fn autocorrelation_margin(m: &Measures, d: &Decision, th: &Thresholds) -> f64 {
-    let clamp = |r: f64| r.clamp(-0.999, 0.999);
-    // z of a correlation r estimated over `periods` periods against the threshold.
-    let z = |r: f64, periods: f64| (clamp(r).atanh() - clamp(th.autocorrelation).atanh()) * (periods - 3.0).sqrt();
+    let z = |r: f64, periods: f64| fisher_z(r, periods, th.autocorrelation);
     // A slower cycle than the main slips, held fewer than `min_periods` times, whose autocorrelation
     // passes: the record may be that cycle with the main slips as fluctuations on it (the grains'
     // force at K_c = 10, 50 d/s: a 2 s oscillation under 0.1 s spikes, I by eye where the slips
@@ -972,6 +1005,41 @@ fn autocorrelation_margin(m: &Measures, d: &Decision, th: &Thresholds) -> f64 {
         return slower;
     }
     slower * normal_cdf(z(p.at_period, periods).abs())
+}
+
+/// Fisher's z of a correlation `r` estimated over `periods` periods against `threshold`:
+/// (atanh r − atanh threshold) √(periods − 3) (each period one sample of the cycle-to-cycle
+/// correlation).
+fn fisher_z(r: f64, periods: f64, threshold: f64) -> f64 {
+    let clamp = |r: f64| r.clamp(-0.999, 0.999);
+    (clamp(r).atanh() - clamp(threshold).atanh()) * (periods - 3.0).sqrt()
+}
+
+/// Which side of `threshold` a short record's statistic lies on, beyond `z` standard errors
+/// `se`: Some(true) below, Some(false) above, None when the interval holds the threshold.
+fn beyond(value: f64, se: f64, threshold: f64, z: f64) -> Option<bool> {
+    if value + z * se < threshold {
+        Some(true)
+    } else if value - z * se > threshold {
+        Some(false)
+    } else {
+        None
+    }
+}
+
+/// The standard error of a sample CV over `n` intervals when the true CV is `cv` (normal
+/// approximation, McKay): cv·√(1/(2n) + cv²/n).
+fn cv_standard_error(cv: f64, n: usize) -> f64 {
+    cv * (0.5 / n as f64 + cv * cv / n as f64).sqrt()
+}
+
+/// The standard error of the weighted mean distance of the cycles (weighted spread over the
+/// square root of the effective count).
+fn spread_standard_error(dists: &[(f64, f64)]) -> f64 {
+    let mean = spread_of(dists);
+    let (sw, sw2, swd2) = dists.iter().fold((0.0, 0.0, 0.0), |(a, b, c), &(d, w)| (a + w, b + w * w, c + w * (d - mean).powi(2)));
+    let n_eff = sw * sw / sw2;
+    (swd2 / sw).sqrt() / n_eff.sqrt()
 }
 
 /// Φ(z), the standard normal distribution function (Abramowitz & Stegun 7.1.26, |error| < 1.5e-7).
@@ -1145,17 +1213,33 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[(f64, f64)], stages: &[Stage
     }
     let cv = features::cv(intervals);
     let enough_events = n_events >= th.min_events;
+    // A short record's judgements (classifier 2.13, [`Thresholds::min_short_events`]) only where
+    // the few cycles it holds put the statistic beyond its threshold by its sampling error.
+    let side = |v: Option<bool>| match v {
+        Some(true) => Judgement::Regular,
+        Some(false) => Judgement::Irregular,
+        None => Judgement::Undetermined,
+    };
+    // The interval CV's standard error at the threshold (a test of "CV = interval_cv" against
+    // either side: its error at the sample's own CV would make a small CV from few intervals look
+    // sure; the synthetic very short IV family, 2.13's first form).
+    let cv_se = cv_standard_error(th.interval_cv, intervals.len());
     let time = if periodic || enough_events && cv < th.interval_cv {
         Judgement::Regular
     } else if enough_events {
         Judgement::Irregular
+    } else if m.short && n_events >= th.min_short_events {
+        side(beyond(cv, cv_se, th.interval_cv, th.short_margin_z))
     } else {
         Judgement::Undetermined
     };
     let spread = spread_of(dists);
     let spread_th = if periodic { th.fold_spread } else { th.shape_spread };
-    let shape = if dists.len() < th.min_cycles {
+    let min_cycles = if m.short { th.min_short_cycles } else { th.min_cycles };
+    let shape = if dists.len() < min_cycles {
         Judgement::Undetermined
+    } else if m.short {
+        side(beyond(spread, spread_standard_error(dists), spread_th, th.short_margin_z))
     } else if spread < spread_th {
         Judgement::Regular
     } else {
@@ -1170,7 +1254,7 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[(f64, f64)], stages: &[Stage
     // A slip over fewer than `min_slip_samples` is a jump: not region III's smooth stages, and no
     // curvature to judge around it (a spike train analysed negated has its decays for stick stages).
     let jumps = !(m.slip_samples >= th.min_slip_samples);
-    let curvature = if curved.len() < th.min_cycles || jumps {
+    let curvature = if curved.len() < min_cycles || jumps {
         Judgement::Undetermined
     } else if (frac > th.curved_fraction && bend > th.bend_consistency)
         || (shape == Judgement::Regular && median_rounding(&curved) > th.rounded_turns * curvature_scale)
@@ -1181,15 +1265,33 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[(f64, f64)], stages: &[Stage
     };
     let undetermined = |why: String, more: f64| Decision { region: Region::Undetermined, time, shape, curvature, reason: why, more: Some(more), finer: None };
     if time == Judgement::Undetermined {
+        let short = if n_events >= th.min_short_events {
+            format!(
+                ", or {}–{} whose interval CV lies beyond {} by {} standard errors of {cv_se:.2} (CV {cv:.2})",
+                th.min_short_events,
+                th.min_events - 1,
+                th.interval_cv,
+                th.short_margin_z
+            )
+        } else {
+            String::new()
+        };
         return undetermined(
-            format!("{n_events} main slip(s) and no period: a time judgement needs {} slips or {} periods", th.min_events, th.min_periods),
+            format!("{n_events} main slip(s) and no period: a time judgement needs {} slips or {} periods{short}", th.min_events, th.min_periods),
             th.min_events as f64 / (n_events as f64).max(1.0),
         );
     }
-    let time_why = if periodic {
-        format!("autocorrelation {acf:.2} at the period {:.1} samples", m.periodicity.as_ref().map_or(0.0, |p| p.period))
-    } else {
-        format!("interval CV {cv:.2} over {n_events} main slips")
+    let held = m.periodicity.as_ref().map_or(0.0, |p| m.x.len() as f64 / p.period);
+    let time_why = match (periodic, m.short) {
+        (true, false) => format!("autocorrelation {acf:.2} at the period {:.1} samples", m.periodicity.as_ref().map_or(0.0, |p| p.period)),
+        (true, true) => format!(
+            "autocorrelation {acf:.2} at the period {:.1} samples; a short record of {held:.1} periods, above {} by {:.1} standard errors",
+            m.periodicity.as_ref().map_or(0.0, |p| p.period),
+            th.autocorrelation,
+            fisher_z(acf, held, th.autocorrelation)
+        ),
+        (false, false) => format!("interval CV {cv:.2} over {n_events} main slips"),
+        (false, true) => format!("interval CV {cv:.2} over {n_events} main slips, a short record: beyond {} by {} standard errors of {cv_se:.2}", th.interval_cv, th.short_margin_z),
     };
     if time == Judgement::Irregular && curvature == Judgement::Curved {
         let how = if frac > th.curved_fraction && bend > th.bend_consistency {
@@ -1200,9 +1302,21 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[(f64, f64)], stages: &[Stage
         return out(Region::III, time, shape, curvature, format!("irregular in time ({time_why}) with {how}"));
     }
     if shape == Judgement::Undetermined {
+        if m.short && dists.len() >= min_cycles {
+            return undetermined(
+                format!(
+                    "a short record: its {} cycles' shape spread {spread:.3} ± {:.3} does not lie beyond {spread_th} by {} standard errors ({} cycles would do without)",
+                    dists.len(),
+                    spread_standard_error(dists),
+                    th.short_margin_z,
+                    th.min_cycles
+                ),
+                th.min_cycles as f64 / dists.len() as f64,
+            );
+        }
         return undetermined(
-            format!("{} cycle(s): a shape judgement needs {}", dists.len(), th.min_cycles),
-            th.min_cycles as f64 / (dists.len() as f64).max(1.0),
+            format!("{} cycle(s): a shape judgement needs {min_cycles}", dists.len()),
+            min_cycles as f64 / (dists.len() as f64).max(1.0),
         );
     }
     let region = match (time, shape) {
@@ -1217,7 +1331,7 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[(f64, f64)], stages: &[Stage
         if shape == Judgement::Regular { "regular" } else { "irregular" },
         if periodic { "folded at the period" } else { "cut at main slips" },
     );
-    if jumps && time == Judgement::Irregular && curved.len() >= th.min_cycles && frac > th.curved_fraction && bend > th.bend_consistency {
+    if jumps && time == Judgement::Irregular && curved.len() >= min_cycles && frac > th.curved_fraction && bend > th.bend_consistency {
         reason += &format!(
             "; not III: stages fit curved ({:.0} %), but the slips are jumps ({:.1} samples from 90 to 10 %, under {})",
             100.0 * frac,

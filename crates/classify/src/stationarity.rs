@@ -127,7 +127,7 @@ pub fn assess(raw: &[f64], th: &Thresholds) -> Stationarity {
             // A short record keeps its start when what would follow holds fewer than
             // `min_periods` periods: the time judgement could not be made on it, and the windows
             // (one period each) are too few to tell a transient from a slow drift of the level.
-            if short && ((n - dropped) as f64) < th.min_periods * w as f64 {
+            if short && ((n - dropped) as f64) < th.min_short_periods * w as f64 {
                 return keep(format!(
                     "fewer than 16 cycles: a start transient ends at {:.0} %, but fewer than {} periods would follow: nothing dropped",
                     100.0 * dropped as f64 / n as f64,

@@ -229,6 +229,52 @@ fn print_short_records(seeds: std::ops::Range<u64>, th: &Thresholds) {
     }
 }
 
+/// The very-short-record families (6–7 cycles, classifier 2.13): per family, how many seeds get
+/// the truth, undetermined, and another label.
+fn very_short_counts(seeds: std::ops::Range<u64>, th: &Thresholds) -> Vec<(&'static str, usize, usize, usize)> {
+    [Region::V, Region::IV, Region::III]
+        .into_iter()
+        .map(|truth| {
+            let mut c = (families::very_short_record(truth, 0).family, 0, 0, 0);
+            for seed in seeds.clone() {
+                let r = classify(&families::very_short_record(truth, seed).signal, th).region;
+                if r == truth {
+                    c.1 += 1;
+                } else if r == Region::Undetermined {
+                    c.2 += 1;
+                } else {
+                    c.3 += 1;
+                }
+            }
+            c
+        })
+        .collect()
+}
+
+/// A short record is judged only where its few cycles decide (classifier 2.13): on the very
+/// short families' evaluation seeds, of the labels given, at least 90 % are right, and the clean
+/// periodic one (V) is judged more often than not.
+#[test]
+fn very_short_records_are_labelled_right_or_left_undetermined() {
+    let counts = very_short_counts(EVALUATION, &Thresholds::default());
+    for (family, right, undetermined, wrong) in &counts {
+        println!("{family}: {right} right, {undetermined} undetermined, {wrong} other");
+    }
+    let (right, wrong) = counts.iter().fold((0, 0), |(a, b), c| (a + c.1, b + c.3));
+    assert!(right as f64 >= 0.9 * (right + wrong) as f64, "{right} right of {} labels given", right + wrong);
+    let v = counts[0];
+    assert!(2 * v.1 > v.1 + v.2 + v.3, "{}: {} of {} right", v.0, v.1, v.1 + v.2 + v.3);
+}
+
+/// The very short families on the calibration seeds (a diagnostic).
+#[test]
+#[ignore = "diagnostic: --ignored --nocapture"]
+fn very_short_records_on_the_calibration_seeds() {
+    for (family, right, undetermined, wrong) in very_short_counts(CALIBRATION, &Thresholds::default()) {
+        println!("{family}: {right} right, {undetermined} undetermined, {wrong} other");
+    }
+}
+
 /// Median samples from a main slip's peak to its trough.
 fn median_slip_samples(r: &slipmap_classify::Report) -> f64 {
     let d: Vec<f64> = r.detail.events.iter().map(|e| e.trough.abs_diff(e.peak) as f64).collect();
@@ -580,10 +626,12 @@ fn draw_reliability_plot() {
         .legend(|(a, b)| PathElement::new(vec![(a, b), (a + 20, b)], BLACK.mix(0.5)));
     let green = RGBColor(0, 140, 60);
     let held_name = format!("figures' cells held out, where two eyes agree ({}; never fitted on)", held.len());
-    for (outcomes, colour, name) in [
-        (&o, BLUE, "synthetic families, evaluation set (600 signals)"),
-        (&sim, RED, "simulated galleries by eye (gallery + simcal, 140; fitted on)"),
-        (&held, green, held_name.as_str()),
+    // Each series' counts below and right of its points, the held-out cells' above and left
+    // (their points sit close to the calibration galleries'; a text hangs from its anchor).
+    for (outcomes, colour, name, (dx, dy)) in [
+        (&o, BLUE, "synthetic families, evaluation set (600 signals)", (0.015, -0.05)),
+        (&sim, RED, "simulated galleries by eye (gallery + simcal, 140; fitted on)", (0.015, -0.05)),
+        (&held, green, held_name.as_str(), (-0.045, 0.065)),
     ] {
         let pts: Vec<(f64, f64, usize)> = reliability(outcomes).iter().filter(|b| b.1 > 0).map(|&(lo, n, right)| (lo + 0.05, right as f64 / n as f64, n)).collect();
         c.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), colour.stroke_width(2))).unwrap();
@@ -591,7 +639,7 @@ fn draw_reliability_plot() {
             .unwrap()
             .label(format!("{name}: labels in the bin beside"))
             .legend(move |(a, b)| Circle::new((a + 10, b), 5, colour.filled()));
-        c.draw_series(pts.iter().map(|p| Text::new(format!("{}", p.2), (p.0 + 0.015, (p.1 - 0.05).max(0.02)), ("sans-serif", 14).into_font().color(&colour)))).unwrap();
+        c.draw_series(pts.iter().map(|p| Text::new(format!("{}", p.2), (p.0 + dx, (p.1 + dy).max(0.02)), ("sans-serif", 14).into_font().color(&colour)))).unwrap();
     }
     // Lower right: the points sit on or above the diagonal, so that corner holds none (classifier 2.10: the
     // upper left hid the families' 0.56 point at 0.96).

@@ -170,6 +170,22 @@ pub fn short_record(truth: Region, seed: u64, stationary: bool) -> Labelled {
     l
 }
 
+/// A very short record (classifier 2.13's short-record rule; a family of its own, not in the
+/// confusion table): six or seven stationary cycles of V, IV or III, drawn as [`generate`] draws
+/// them otherwise — five to seven main slips, or five to eight periods, where a judgement is made
+/// only if the statistic lies beyond its threshold by its sampling error, undetermined otherwise.
+pub fn very_short_record(truth: Region, seed: u64) -> Labelled {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x0005_4a27_1e55);
+    let cycles = rng.gen_range(6..8);
+    let mut l = generate_with(truth, seed.wrapping_add(0x2_0000), Some((cycles, false)));
+    l.family = match truth {
+        Region::V => "V very short (6-7 cycles)",
+        Region::IV => "IV very short (6-7 cycles)",
+        _ => "III very short (6-7 cycles)",
+    };
+    l
+}
+
 /// [`generate`], with the number of cycles forced, and for V the irregular start forced on or
 /// off, when `short` = (cycles, irregular start) is given.
 fn generate_with(truth: Region, seed: u64, short: Option<(usize, bool)>) -> Labelled {
@@ -277,6 +293,7 @@ fn generate_with(truth: Region, seed: u64, short: Option<(usize, bool)>) -> Labe
             let spring = rng.gen_bool(0.5);
             family = if spring { "IV spring with ringing, varying waits" } else { "IV sawtooth, log-normal waits" };
             let (cycles, p) = cycles_and_spc(&mut rng, false);
+            let cycles = short.map_or(cycles, |s| s.0);
             per = p.max(40.0);
             let stick_frac = rng.gen_range(0.75..0.92);
             let spread = rng.gen_range(0.45..0.8);
