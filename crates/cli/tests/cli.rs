@@ -578,3 +578,14 @@ fn a_reader_that_stops_early_ends_the_output_without_a_panic() {
     let rows = std::fs::read_to_string(&table).unwrap().lines().count();
     assert_eq!(rows, 101, "the table holds a header and one row per file");
 }
+
+#[test]
+fn a_sweep_dry_run_needs_no_output_folder_and_a_real_sweep_does() {
+    let o = slipmap(&["sweep", "fig1", "--dry-run"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout).to_string() + &stderr(&o);
+    assert!(text.contains("estimated"), "{text}");
+    let o = slipmap(&["sweep", "fig1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
+}

@@ -83,9 +83,10 @@ impl GridArgs {
 pub struct SweepArgs {
     /// Sweep file (TOML), or the name of a built-in sweep (fig1 … fig4, nightly).
     pub sweep: String,
-    /// Output folder: cells/, packings/, diagram.json.
-    #[arg(long, value_name = "DIR")]
-    pub out: PathBuf,
+    /// Output folder: cells/, packings/, diagram.json (not needed with --dry-run, which writes
+    /// nothing).
+    #[arg(long, value_name = "DIR", required_unless_present = "dry_run")]
+    pub out: Option<PathBuf>,
     /// Cells run in parallel (threads), >= 1.
     #[arg(long, default_value_t = 2, value_parser = crate::at_least_one)]
     pub jobs: usize,
@@ -151,7 +152,6 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
             a.refine
         )));
     }
-    let store = Store::new(a.out.clone());
     let points = match shard {
         Some((k, n)) => plan.shard(k, n),
         None => plan.points.clone(),
@@ -160,9 +160,14 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
         print_dry_run(&plan, &points, a.jobs, a.refine);
         return Ok(());
     }
+    // clap asks for --out unless --dry-run; this is the same rule for a caller that skipped it.
+    let Some(out) = a.out.clone() else {
+        return Err(input_error(anyhow!("--out DIR is required: the folder the cells and diagram.json go to (only --dry-run runs without one)")));
+    };
+    let store = Store::new(out.clone());
     let estimate: f64 = cells_of(&plan, &points, plan.ensemble.first)?.iter().map(|c| slipmap_engine::preflight(&c.scene, None).estimated_wall_s).sum();
     crate::cmd::run::warn_cost("this sweep (its first seeds, before early stopping)", estimate);
-    let _lock = crate::lock_folder(&a.out)?;
+    let _lock = crate::lock_folder(&out)?;
     let t = Instant::now();
     store.claim(&plan).map_err(input_error)?;
     let labeller = Labeller::default();
@@ -174,9 +179,9 @@ pub fn sweep(a: SweepArgs) -> Result<(), Failure> {
     PlanFile::of(&plan, shard)?.write(&store)?;
     if shard.is_none() {
         let d = diagram::diagram(&plan, &run.ensembles, &labeller);
-        diagram::write_diagram(&a.out, &d)?;
+        diagram::write_diagram(&out, &d)?;
         if a.plot {
-            slipmap_plot::diagram::plot_diagram(&d, &a.out.join(&plan.file.name), Some(kd_of(&plan)))?;
+            slipmap_plot::diagram::plot_diagram(&d, &out.join(&plan.file.name), Some(kd_of(&plan)))?;
         }
     }
     if !a.quiet {
