@@ -406,7 +406,9 @@ fn classify_takes_many_files_writes_a_table_and_exits_with_the_worst_code() {
     let rows: Vec<&str> = t.lines().collect();
     assert_eq!(rows.len(), 4, "{t}");
     assert!(rows[0].starts_with("file,region,confidence,"));
-    assert!(rows[1].contains(",V,0.966,") && rows[1].ends_with(",t,f,"), "{t}");
+    // A clean sawtooth is a unanimous label: the calibrated confidence of that kind, to 3 places.
+    let sure = format!(",V,{:.3},", slipmap_classify::CONFIDENCE_CALIBRATION[0].1);
+    assert!(rows[1].contains(&sure) && rows[1].ends_with(",t,f,"), "{sure} in {t}");
     assert!(rows[2].contains("at least 64"), "{t}");
     // All readable: exit 0, one summary line each.
     let o = slipmap(&["classify", good.to_str().unwrap(), good.to_str().unwrap()]);
