@@ -678,10 +678,19 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
     let folded_long = periodicity.as_ref().is_some_and(|q| q.at_period > th.autocorrelation);
     let slow = if folded_long { None } else { features::periodicity(&x, th.min_periods / 2.0).filter(|q| q.at_period > th.autocorrelation) };
     // A short record's period (classifier 2.13): held `min_short_periods` to `min_periods` times,
-    // its autocorrelation above the threshold by `short_margin_z` standard errors. It is then the
-    // record's period, folded as a long record's is.
+    // its autocorrelation above the threshold by `short_margin_z` standard errors, and the cycle
+    // of the main slips — at most three of them per period, as a compound cycle has (their median
+    // interval at least a third of it). It is then the record's period, folded as a long record's
+    // is. A slower cycle under many faster slips is no short record: the record is judged at the
+    // slips' scale, and that cycle held so few times only lowers the confidence
+    // (`autocorrelation_margin`) — the grains' force of figure 3 at K_c = 10, 100 d/s, some 70
+    // contact spikes per cover–spring cycle held 6.4 times, was I for seeds 1–3 and II for 11–13
+    // when the rule did not ask for the slips' cycle.
     let held = |q: &Periodicity| x.len() as f64 / q.period;
-    let short_period = slow.as_ref().is_some_and(|q| held(q) >= th.min_short_periods && fisher_z(q.at_period, held(q), th.autocorrelation) > th.short_margin_z);
+    let median_interval = features::quantile(&main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect::<Vec<_>>(), 0.5);
+    let short_period = slow.as_ref().is_some_and(|q| {
+        held(q) >= th.min_short_periods && fisher_z(q.at_period, held(q), th.autocorrelation) > th.short_margin_z && !(median_interval < q.period / 3.0)
+    });
     let (periodicity, slow) = if short_period { (slow, None) } else { (periodicity, slow) };
     let folded = folded_long || short_period;
     let short = short_period || (!folded && main.len() < th.min_events);
