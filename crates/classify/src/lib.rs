@@ -97,7 +97,10 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// interval CV, the mean shape distance), else undetermined as before; a start transient may be
 /// dropped when `min_short_periods` periods follow it (was `min_periods`); the confidence map
 /// refitted (unanimous kind 31 of 32).
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.13";
+/// 2.14: a short record's period must be the main slips' cycle (their median interval at least a
+/// third of it); a slower cycle under many faster slips is judged at the slips' scale, as in 2.12.
+/// No label of the by-eye galleries moves against 2.13.
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.14";
 
 /// The calibration of the confidence on simulated signals (classifier 2.9; README, "Confidence"):
 /// (largest dissent, confidence). The dissent is `1 − stability`, the share of the analyses (10
@@ -105,7 +108,7 @@ pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.13";
 /// of evidence, fixed before the fit: unanimous (less than half of one of the 11 analyses
 /// dissents), one to four analyses dissent, more. Each kind's confidence is the share of its labels
 /// that agree with the eye on the union of the two simulated calibration galleries (tests/gallery
-/// and tests/simcal; classifier 2.13's labels and stabilities): 31 of 32, 34 of 52, 4 of 15
+/// and tests/simcal; classifier 2.13's and 2.14's labels and stabilities): 31 of 32, 34 of 52, 4 of 15
 /// (2.12's: 28 of 29, 33 of 48, 5 of 18; 2.11's: 28 of 29, 32 of 47, 6 of 20; 2.8's labels, the
 /// map of 2.9–2.10: 28 of 29, 27 of 48, 5 of 19). Fitted
 /// on one gallery and scored on the other, the unanimous labels are right 12 of 13 (fit on the
