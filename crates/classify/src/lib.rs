@@ -279,9 +279,9 @@ pub struct Thresholds {
     /// beyond its threshold by `short_margin_z` of its own sampling error: the autocorrelation at
     /// the period by Fisher's z over the periods held, the interval CV by its standard error at
     /// the threshold (c·√(1/2n + c²/n) over n intervals, c = `interval_cv`), the shape spread by
-    /// the standard error of the mean distance. Between the two counts the eye still decides (the simulated galleries' spring
-    /// forces: five to seven cycles of a quick cell), and so may the classifier where the few
-    /// cycles it has cannot be on the other side of the threshold.
+    /// the standard error of the mean distance. Between the two counts the eye still decides (the
+    /// simulated galleries' spring forces: five to seven cycles of a quick cell), and so may the
+    /// classifier where the few cycles it has cannot be on the other side of the threshold.
     pub min_short_events: usize,
     pub min_short_periods: f64,
     /// … and a shape (or curvature) judgement on a short record needs this many cycles.
@@ -1315,15 +1315,19 @@ fn decide(m: &Measures, intervals: &[f64], dists: &[(f64, f64)], stages: &[Stage
     }
     if shape == Judgement::Undetermined {
         if m.short && dists.len() >= min_cycles {
+            // A longer record (`min_events` slips or `min_periods` periods) is judged without the
+            // margin: that is the signal needed.
+            let more = if periodic { th.min_periods / held } else { th.min_events as f64 / (n_events as f64).max(1.0) };
             return undetermined(
                 format!(
-                    "a short record: its {} cycles' shape spread {spread:.3} ± {:.3} does not lie beyond {spread_th} by {} standard errors ({} cycles would do without)",
+                    "a short record: its {} cycles' shape spread {spread:.3} ± {:.3} does not lie beyond {spread_th} by {} standard errors (from {} slips or {} periods on, no margin is asked)",
                     dists.len(),
                     spread_standard_error(dists),
                     th.short_margin_z,
-                    th.min_cycles
+                    th.min_events,
+                    th.min_periods
                 ),
-                th.min_cycles as f64 / dists.len() as f64,
+                more.max(1.0),
             );
         }
         return undetermined(

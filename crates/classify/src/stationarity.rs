@@ -8,9 +8,9 @@
 //! main slips), each starting half a window after the one before; with fewer than 16 cycles (the
 //! last half then holds too few such windows to show its own stationarity) the windows are one
 //! period of the last half long (a whole period has the same envelope and level wherever it
-//! starts), a transient is dropped only when at least `min_short_periods` periods follow it (`min_periods`
-//! before classifier 2.13: fewer are now judged by the short-record rules), and when
-//! the last half has no period no transient is searched. Each window has an envelope (p5–p95) and a level
+//! starts), a transient is dropped only when at least `min_short_periods` periods follow it
+//! (`min_periods` before classifier 2.13: fewer are now judged by the short-record rules), and
+//! when the last half has no period no transient is searched. Each window has an envelope (p5–p95) and a level
 //! (median); for a record whose last half is periodic, also the correlation of the window with
 //! itself one period later (a window with no full period after it has none, and is judged on
 //! envelope and level only).
@@ -126,8 +126,9 @@ pub fn assess(raw: &[f64], th: &Thresholds) -> Stationarity {
         Some(k) => {
             let dropped = starts[k] + w;
             // A short record keeps its start when what would follow holds fewer than
-            // `min_short_periods` periods: the time judgement could not be made on it, and the windows
-            // (one period each) are too few to tell a transient from a slow drift of the level.
+            // `min_short_periods` periods: the time judgement could not be made on it, and the
+            // windows (one period each) are too few to tell a transient from a slow drift of the
+            // level.
             if short && ((n - dropped) as f64) < th.min_short_periods * w as f64 {
                 return keep(format!(
                     "fewer than 16 cycles: a start transient ends at {:.0} %, but fewer than {} periods would follow: nothing dropped",
