@@ -100,7 +100,9 @@ pub const SURE_CONFIDENCE: f64 = 0.8;
 /// 2.14: a short record's period must be the main slips' cycle (their median interval at least a
 /// third of it); a slower cycle under many faster slips is judged at the slips' scale, as in 2.12.
 /// No label of the by-eye galleries moves against 2.13.
-pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.14";
+/// 2.15: no label moves; a short record left undetermined by its shape says how much longer a
+/// record would be judged without the margin (`more_signal_needed`, its reason).
+pub const CLASSIFIER_VERSION: &str = "slipmap-classify/2.15";
 
 /// The calibration of the confidence on simulated signals (classifier 2.9; README, "Confidence"):
 /// (largest dissent, confidence). The dissent is `1 − stability`, the share of the analyses (10
