@@ -692,16 +692,16 @@ fn measure(raw_periodicity: &Option<Periodicity>, x: Vec<f64>, half: usize, sigm
     // contact spikes per cover–spring cycle held 6.4 times, was I for seeds 1–3 and II for 11–13
     // when the rule did not ask for the slips' cycle.
     let held = |q: &Periodicity| x.len() as f64 / q.period;
-    let median_interval = features::quantile(&main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect::<Vec<_>>(), 0.5);
+    let all_intervals: Vec<f64> = main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
+    let median_interval = features::quantile(&all_intervals, 0.5);
     let short_period = slow.as_ref().is_some_and(|q| {
         held(q) >= th.min_short_periods && fisher_z(q.at_period, held(q), th.autocorrelation) > th.short_margin_z && !(median_interval < q.period / 3.0)
     });
     let (periodicity, slow) = if short_period { (slow, None) } else { (periodicity, slow) };
     let folded = folded_long || short_period;
     let short = short_period || (!folded && main.len() < th.min_events);
-    let all_intervals: Vec<f64> = main.windows(2).map(|w| (w[1].peak - w[0].peak) as f64).collect();
     let (events_per_cycle, dists, intervals) = if let (true, Some(q)) = (folded, &periodicity) {
-        let med = features::quantile(&all_intervals, 0.5);
+        let med = median_interval;
         let k = if med.is_finite() && med > 0.0 { (q.period / med).round().clamp(1.0, 3.0) as usize } else { 1 };
         (k, features::folded_distances(&x, q.period).into_iter().map(|d| (d, 1.0)).collect(), all_intervals)
     } else {
