@@ -27,7 +27,7 @@ fn labels() -> Vec<(String, Region, String)> {
 /// The issue's target. It FAILS today (37 of 53, 69.8 %, classifier 2.7; README, "Gallery"), so it is not run by
 /// default: `cargo test -p slipmap-classify --test gallery -- --ignored --nocapture`.
 #[test]
-#[ignore = "fails: 41 of 53 (77.4 %) agree with classifier 2.13; the target is 90 % (issue 11 item 8, README 'Gallery')"]
+#[ignore = "fails: 41 of 53 (77.4 %) agree with classifier 2.13-2.15; the target is 90 % (issue 11 item 8, README 'Gallery')"]
 fn the_classifier_agrees_with_the_labels_by_eye_on_at_least_90_percent_of_the_gallery() {
     let th = Thresholds::default();
     let labels = labels();
