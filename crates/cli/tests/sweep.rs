@@ -207,12 +207,16 @@ fn diff_reports_changed_regions_and_exits_3() {
     let old = d["cells"][0]["region"].as_str().unwrap().to_string();
     d["cells"][0]["region"] = serde_json::json!(if old == "V" { "II" } else { "V" });
     d["cells"][0]["region_grains"] = d["cells"][0]["region"].clone();
+    // …and its first seed stopped by the guard: the report says so beside the changed cell.
+    d["cells"][0]["seeds"][0]["status"] = serde_json::json!("failed");
     std::fs::write(b.join("diagram.json"), serde_json::to_vec(&d).unwrap()).unwrap();
     let r = dir.join("r1");
     let o = slipmap(&["diff", a.to_str().unwrap(), b.to_str().unwrap(), "--out", r.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(3));
     let report: serde_json::Value = serde_json::from_slice(&std::fs::read(r.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["changed"].as_array().unwrap().len(), 1);
+    assert_eq!((report["changed"][0]["old_stopped"].as_u64(), report["changed"][0]["new_stopped"].as_u64()), (Some(0), Some(1)));
+    assert!(std::fs::read_to_string(r.join("report.md")).unwrap().contains(", 1 stopped by the guard) |"));
     assert_eq!((report["compared"].as_u64(), report["agree"].as_u64()), (Some(2), Some(1)));
     assert!(std::fs::read_to_string(r.join("report.md")).unwrap().contains("1 cell(s) changed region"));
     assert!(std::fs::read_to_string(r.join("report.md")).unwrap().contains("majorities agree in 1 of 2 cells (50 %"));

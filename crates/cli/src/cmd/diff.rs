@@ -9,7 +9,7 @@ use anyhow::anyhow;
 use clap::Args;
 use slipmap_sweep::diagram::read_diagram;
 use slipmap_classify::Region;
-use slipmap_sweep::{CellRegion, Diagram, DiagramCell};
+use slipmap_sweep::{CellRegion, Diagram, DiagramCell, RunStatus};
 
 use crate::{input_error, Failure};
 
@@ -47,6 +47,12 @@ fn by_signal(c: &DiagramCell) -> [(&'static str, CellRegion); 3] {
 /// Whether a majority says something: a region other than `undetermined` (not mixed).
 fn decisive(r: CellRegion) -> bool {
     r.region().is_some_and(|r| r != Region::Undetermined)
+}
+
+/// Seeds of a cell the overlap guard stopped (their labels are undetermined; the plot draws a cell
+/// whose seeds were all stopped as ×, not as an undetermined dot).
+fn stopped(c: &DiagramCell) -> usize {
+    c.seeds.iter().filter(|s| s.status != RunStatus::Ok).count()
 }
 
 fn show(set: &BTreeSet<(String, String)>) -> String {
@@ -108,6 +114,7 @@ pub fn diff(a: DiffArgs) -> Result<(), Failure> {
                 "old": o.region, "new": c.region,
                 "old_agreement": o.agreement, "new_agreement": c.agreement,
                 "old_seeds": o.seeds_run, "new_seeds": c.seeds_run,
+                "old_stopped": stopped(o), "new_stopped": stopped(c),
             }));
         }
     }
@@ -143,18 +150,24 @@ pub fn diff(a: DiffArgs) -> Result<(), Failure> {
     md += "\n";
     if !changed.is_empty() {
         md += "| K_c (g/s²) | rate (d/s) | old (agreement, seeds) | new (agreement, seeds) |\n|---|---|---|---|\n";
+        let by_guard = |n: &serde_json::Value| match n.as_u64().unwrap_or(0) {
+            0 => String::new(),
+            n => format!(", {n} stopped by the guard"),
+        };
         for c in &changed {
             md += &format!(
-                "| {} | {}{} | {} ({:.0} %, {}) | {} ({:.0} %, {}) |\n",
+                "| {} | {}{} | {} ({:.0} %, {}{}) | {} ({:.0} %, {}{}) |\n",
                 c["kc"].as_str().unwrap_or(""),
                 c["rate"],
                 if c["refined"] == true { " (refined)" } else { "" },
                 c["old"].as_str().unwrap_or(""),
                 100.0 * c["old_agreement"].as_f64().unwrap_or(0.0),
                 c["old_seeds"],
+                by_guard(&c["old_stopped"]),
                 c["new"].as_str().unwrap_or(""),
                 100.0 * c["new_agreement"].as_f64().unwrap_or(0.0),
                 c["new_seeds"],
+                by_guard(&c["new_stopped"]),
             );
         }
     }
