@@ -1,10 +1,11 @@
 //! What the two by-eye galleries (tests/gallery, tests/cells) share: reading a stored signal and
 //! the labels written by eye.
 
+use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::Path;
 
-use slipmap_classify::{Region, ShearSignal};
+use slipmap_classify::{classify, Region, ShearSignal, Thresholds};
 
 /// The signal `dir/signals/<id>.csv.gz` (header `t_s,force_dyn`).
 pub fn read(dir: &Path, id: &str) -> ShearSignal {
@@ -80,4 +81,63 @@ pub fn both_labels(dir: &Path) -> Vec<(String, Region, Region)> {
         dir.display()
     );
     first.into_iter().map(|(id, a)| (id.clone(), a, second[&id])).collect()
+}
+
+/// One scored signal of a cell gallery (tests/cells, tests/fullcells).
+#[allow(dead_code)] // only the cell galleries score through it
+pub struct Scored {
+    pub id: String,
+    /// `grains`, `grains-lowpass` or `spring`.
+    pub signal: String,
+    pub eye: Region,
+    pub region: Region,
+    pub confidence: f64,
+}
+
+/// Classifies every signal of the gallery and prints the table (id, cell, signal, label by eye,
+/// by the classifier, confidence, the classifier's reason).
+#[allow(dead_code)]
+pub fn score(dir: &Path) -> Vec<Scored> {
+    let manifest_file = dir.join("manifest.csv");
+    let text = std::fs::read_to_string(&manifest_file).unwrap_or_else(|e| panic!("{}: {e}", manifest_file.display()));
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("manifest.csv: no column {name}"));
+    let (fig, kc, rate, seed, signal) = (col("figure"), col("kc_g_s2"), col("rate_d_s"), col("seed"), col("signal"));
+    let cells: BTreeMap<String, Vec<String>> =
+        lines.map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>()).map(|v| (v[0].clone(), v)).collect();
+    let th = Thresholds::default();
+    let labels = labels(dir);
+    assert_eq!(labels.len(), cells.len(), "labels.csv and manifest.csv list different signals");
+    println!("| id | cell | signal | by eye | classifier | confidence | classifier's reason |\n|---|---|---|---|---|---|---|");
+    labels
+        .into_iter()
+        .map(|(id, eye, _)| {
+            let m = cells.get(&id).unwrap_or_else(|| panic!("labels.csv: {id} is not in manifest.csv"));
+            let r = classify(&read(dir, &id), &th);
+            let mark = if r.region == eye { "" } else { " ✗" };
+            println!(
+                "| {id} | {} K_c {} {} d/s s{} | {} | {eye} | {}{mark} | {:.2} | {} |",
+                m[fig], m[kc], m[rate], m[seed], m[signal], r.region, r.confidence, r.reason
+            );
+            Scored { id, signal: m[signal].clone(), eye, region: r.region, confidence: r.confidence }
+        })
+        .collect()
+}
+
+/// Agreement per signal and overall, and the accuracy of the labels given at confidence ≥ 0.9.
+#[allow(dead_code)]
+pub fn summary(scored: &[Scored]) -> (f64, f64) {
+    for signal in ["grains", "grains-lowpass", "spring"] {
+        let s: Vec<_> = scored.iter().filter(|s| s.signal == signal).collect();
+        let agree = s.iter().filter(|s| s.region == s.eye).count();
+        println!("{signal}: {agree} of {} agree ({:.0} %)", s.len(), 100.0 * agree as f64 / s.len().max(1) as f64);
+    }
+    let agree = scored.iter().filter(|s| s.region == s.eye).count();
+    let sure: Vec<_> = scored.iter().filter(|s| s.confidence >= 0.9 && s.region != Region::Undetermined).collect();
+    let sure_right = sure.iter().filter(|s| s.region == s.eye).count();
+    println!("all: {agree} of {} agree; at confidence >= 0.9: {sure_right} of {} right", scored.len(), sure.len());
+    let wrong: Vec<_> = sure.iter().filter(|s| s.region != s.eye).map(|s| s.id.as_str()).collect();
+    println!("confident and wrong: {}", wrong.join(" "));
+    (agree as f64 / scored.len() as f64, sure_right as f64 / sure.len().max(1) as f64)
 }
