@@ -591,3 +591,22 @@ fn a_sweep_dry_run_needs_no_output_folder_and_a_real_sweep_does() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--out"), "{}", stderr(&o));
 }
+
+/// `slipmap sweep fig1 --out fig1` run twice from one folder finds its own output folder `fig1`
+/// there: the built-in sweep is still meant (a folder is never read as a sweep file), and a folder
+/// under another name is refused as what it is.
+#[test]
+fn a_folder_named_like_a_built_in_sweep_does_not_hide_it() {
+    let dir = tmp("builtin-folder");
+    std::fs::create_dir_all(dir.join("fig1")).unwrap();
+    std::fs::create_dir_all(dir.join("mine")).unwrap();
+    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_slipmap")).args(args).current_dir(&dir).output().unwrap();
+    let o = run(&["sweep", "fig1", "--dry-run"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!((String::from_utf8_lossy(&o.stdout).to_string() + &stderr(&o)).contains("estimated"));
+    let o = run(&["sweep", "mine", "--dry-run"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("mine: a folder, not a sweep file"), "{}", stderr(&o));
+    let o = run(&["figures", "--dry-run"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -117,19 +117,31 @@ pub fn load_plan(sweep: &str, grid: &GridArgs) -> Result<SweepPlan, Failure> {
 
 /// `load_plan`, with the sweep's scene preset replaced by `preset` when given (`figures --preset`):
 /// the same grid and overrides under another reading of the paper's parameters (PHYSICS.md §4).
+/// A file named like a built-in sweep is read instead of it (a user's own `fig1`); a folder never
+/// is: `slipmap sweep fig1 --out fig1`, run twice from one place, finds its own output folder
+/// `fig1` there, which is no sweep file.
 pub fn load_plan_under(sweep: &str, grid: &GridArgs, preset: Option<&str>) -> Result<SweepPlan, Failure> {
-    let (mut file, origin) = match BUILTIN.iter().find(|(n, _)| *n == sweep) {
-        Some((n, text)) if !Path::new(sweep).exists() => {
+    let path = Path::new(sweep);
+    let builtin = BUILTIN.iter().find(|(n, _)| *n == sweep);
+    let (mut file, origin) = match builtin {
+        Some((n, text)) if !path.is_file() => {
             (SweepFile::from_str(text, &format!("built-in sweep {n}")).map_err(input_error)?, format!("built-in sweep {n}"))
         }
-        _ if !Path::new(sweep).exists() => {
+        _ if path.is_dir() => {
+            let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
+            return Err(input_error(anyhow!(
+                "{sweep}: a folder, not a sweep file (a TOML file such as sweeps/fig1.toml) nor a built-in sweep; built-in: {}",
+                names.join(", ")
+            )));
+        }
+        _ if !path.exists() => {
             let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
             return Err(input_error(anyhow!(
                 "{sweep}: no such sweep file, and not a built-in sweep; built-in: {}",
                 names.join(", ")
             )));
         }
-        _ => (SweepFile::from_path(Path::new(sweep)).map_err(input_error)?, sweep.to_string()),
+        _ => (SweepFile::from_path(path).map_err(input_error)?, sweep.to_string()),
     };
     if let Some(name) = preset {
         let names = slipmap_engine::scene::preset_names();
