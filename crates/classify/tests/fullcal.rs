@@ -4,10 +4,10 @@
 //! sensor, and the spring force (not at K_c = inf) — exactly as the cell was labelled on them (its
 //! discard, no thinning). The labels (labels.csv, by a labeller who saw only the plots and
 //! LABELLING.md) were written before any classifier's answer on them was read. It is a CALIBRATION
-//! set for records of the full figures' length (classifier 2.16's fold was measured on it), as
+//! set for records of the full figures' length (a fold against local templates was measured on it in session 17, and not kept), as
 //! tests/simcal is for the quick ones; tests/fullcells is the held-out score.
 //!
-//! `cargo test --release -p slipmap-classify --test fullcells -- --include-ignored --nocapture`
+//! `cargo test --release -p slipmap-classify --test fullcal -- --include-ignored --nocapture`
 //! prints the table, the agreement per signal and the accuracy of the confident labels.
 
 mod common;
@@ -36,9 +36,9 @@ fn every_full_calibration_signal_is_labelled_by_eye_and_classified_with_a_determ
 }
 
 /// The classifier issue's gallery target (90 %) and the confidence's promise (labels said with
-/// confidence ≥ 0.9 right at least 9 times in 10), on the full figures' own signals.
+/// confidence ≥ 0.9 right at least 9 times in 10), on the full figures' calibration signals.
 #[test]
-#[ignore = "fails: 54 of 86 (62.8 %) agree and 34 of 39 labels at confidence >= 0.9 are right (classifier 2.15; README 'Cell gallery at full fidelity')"]
+#[ignore = "fails: 54 of 87 (62.1 %) agree and 30 of 40 labels at confidence >= 0.9 are right (classifier 2.15; README 'Cell gallery at full fidelity')"]
 fn the_full_calibration_gallery_agrees_with_the_eye() {
     let (agreement, sure) = summary(&score(&dir()));
     assert!(agreement >= 0.9, "agreement {:.1} %", 100.0 * agreement);
