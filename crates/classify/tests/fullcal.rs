@@ -1,11 +1,12 @@
 //! The full-fidelity calibration gallery (tests/fullcal, session 17): like tests/fullcells, the full
 //! figures' own signals labelled by eye blind, but of other seeds (4–5) and another sample
-//! (`scripts/cell-gallery.py pack RESULTS OUT --seeds 4-5 --sample-seed 20261226`): 32 cells, each cell's three signals — the grains' force raw, through the sweeps'
-//! sensor, and the spring force (not at K_c = inf) — exactly as the cell was labelled on them (its
-//! discard, no thinning). The labels (labels.csv, by a labeller who saw only the plots and
-//! LABELLING.md) were written before any classifier's answer on them was read. It is a CALIBRATION
-//! set for records of the full figures' length (a fold against local templates was measured on it in session 17, and not kept), as
-//! tests/simcal is for the quick ones; tests/fullcells is the held-out score.
+//! (`scripts/cell-gallery.py pack RESULTS OUT --seeds 4-5 --sample-seed 20261226`): 32 cells, each
+//! cell's three signals — the grains' force raw, through the sweeps' sensor, and the spring force
+//! (not at K_c = inf) — exactly as the cell was labelled on them (its discard, no thinning). The
+//! labels (labels.csv, by a labeller who saw only the plots and LABELLING.md) were written before any
+//! classifier's answer on them was read. It is a CALIBRATION set for records of the full figures'
+//! length, as tests/simcal is for the quick ones (a fold against local templates was measured on it
+//! in session 17, and not kept); tests/fullcells is the held-out score.
 //!
 //! `cargo test --release -p slipmap-classify --test fullcal -- --include-ignored --nocapture`
 //! prints the table, the agreement per signal and the accuracy of the confident labels.
