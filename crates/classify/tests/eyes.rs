@@ -1,5 +1,5 @@
 //! Two pairs of eyes (issue 11 items 6 and 8): every by-eye gallery (tests/gallery, tests/cells,
-//! tests/simcal) was labelled a second time, from the same plots and the same LABELLING.md, by a
+//! tests/simcal, and since session 17 tests/fullcells, tests/fullcal) was labelled a second time, from the same plots and the same LABELLING.md, by a
 //! second labeller who saw neither the first labeller's labels nor any classifier's answer
 //! (`labels-second.csv`; README, "Two labellers"). Both are helper agents of one kind with one
 //! brief, so their agreement says how firmly the definitions and the plots fix a label. The first
@@ -18,7 +18,7 @@ use std::path::PathBuf;
 use slipmap_classify::{classify, Region, Thresholds};
 
 /// The galleries and how many signals each holds.
-const GALLERIES: [(&str, usize); 3] = [("gallery", 53), ("cells", 86), ("simcal", 87)];
+const GALLERIES: [(&str, usize); 5] = [("gallery", 53), ("cells", 86), ("simcal", 87), ("fullcells", 86), ("fullcal", 87)];
 
 /// The outcomes in the order the confusion tables use.
 const OUTCOMES: [Region; 7] = [Region::I, Region::II, Region::III, Region::IV, Region::V, Region::Steady, Region::Undetermined];
