@@ -14,7 +14,6 @@ mod common;
 use std::path::PathBuf;
 
 use common::{score, summary};
-use slipmap_classify::{classify, Region, Thresholds};
 
 fn dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/cells"))
@@ -22,16 +21,7 @@ fn dir() -> PathBuf {
 
 #[test]
 fn every_cell_signal_is_labelled_by_eye_and_classified_with_a_determined_or_explained_outcome() {
-    let th = Thresholds::default();
-    let labels = common::labels(&dir());
-    assert!(labels.len() >= 80, "{} labels", labels.len());
-    for (id, _, _) in &labels {
-        let r = classify(&common::read(&dir(), id), &th);
-        assert!(!r.reason.is_empty(), "{id}");
-        if r.region == Region::Undetermined {
-            assert!(r.more_signal_needed.is_some() || r.finer_sampling_needed.is_some(), "{id}: {}", r.reason);
-        }
-    }
+    common::every_signal_determined_or_explained(&dir(), 80);
 }
 
 /// The classifier issue's gallery target (90 %) and the confidence's promise (labels said with

@@ -51,16 +51,7 @@ fn the_classifier_agrees_with_the_labels_by_eye_on_at_least_90_percent_of_the_ga
 
 #[test]
 fn every_gallery_signal_is_read_and_classified_with_a_determined_or_explained_outcome() {
-    let th = Thresholds::default();
-    let labels = labels();
-    assert!(labels.len() >= 40, "{} labels", labels.len());
-    for (id, _, _) in &labels {
-        let r = classify(&read(id), &th);
-        assert!(!r.reason.is_empty(), "{id}");
-        if r.region == Region::Undetermined {
-            assert!(r.more_signal_needed.is_some() || r.finer_sampling_needed.is_some(), "{id}: {}", r.reason);
-        }
-    }
+    common::every_signal_determined_or_explained(&gallery(), 40);
 }
 
 /// Prints the stationarity check of the signals named in GALLERY_IDS (a diagnostic).

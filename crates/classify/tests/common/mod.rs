@@ -141,3 +141,19 @@ pub fn summary(scored: &[Scored]) -> (f64, f64) {
     println!("confident and wrong: {}", wrong.join(" "));
     (agree as f64 / scored.len() as f64, sure_right as f64 / sure.len().max(1) as f64)
 }
+
+/// Every labelled signal of the gallery in `dir` (at least `at_least` of them) is read and gets a
+/// determined outcome, or an undetermined one that says what signal it needs (more of it, or finer).
+#[allow(dead_code)] // the galleries' default tests
+pub fn every_signal_determined_or_explained(dir: &Path, at_least: usize) {
+    let th = Thresholds::default();
+    let labels = labels(dir);
+    assert!(labels.len() >= at_least, "{}: {} labels", dir.display(), labels.len());
+    for (id, _, _) in &labels {
+        let r = classify(&read(dir, id), &th);
+        assert!(!r.reason.is_empty(), "{id}");
+        if r.region == Region::Undetermined {
+            assert!(r.more_signal_needed.is_some() || r.finer_sampling_needed.is_some(), "{id}: {}", r.reason);
+        }
+    }
+}
