@@ -13,8 +13,6 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::{score, summary};
-
 fn dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/cells"))
 }
@@ -27,9 +25,7 @@ fn every_cell_signal_is_labelled_by_eye_and_classified_with_a_determined_or_expl
 /// The classifier issue's gallery target (90 %) and the confidence's promise (labels said with
 /// confidence ≥ 0.9 right at least 9 times in 10), on the figures' own signals.
 #[test]
-#[ignore = "fails: 61 of 86 (70.9 %) agree and 15 of 18 labels at confidence >= 0.9 are right (classifier 2.13; README 'Cell gallery')"]
+#[ignore = "fails: 61 of 86 (70.9 %) agree and 15 of 18 labels at confidence >= 0.9 are right (classifier 2.13-2.15; README 'Cell gallery')"]
 fn the_figures_labels_agree_with_the_eye_and_keep_their_confidence() {
-    let (agreement, sure) = summary(&score(&dir()));
-    assert!(agreement >= 0.9, "agreement {:.1} %", 100.0 * agreement);
-    assert!(sure >= 0.9, "labels at confidence >= 0.9 right {:.1} %", 100.0 * sure);
+    common::assert_the_target(&dir());
 }

@@ -1,6 +1,6 @@
 //! Two pairs of eyes (issue 11 items 6 and 8): every by-eye gallery (tests/gallery, tests/cells,
-//! tests/simcal, and since session 17 tests/fullcells, tests/fullcal) was labelled a second time, from the same plots and the same LABELLING.md, by a
-//! second labeller who saw neither the first labeller's labels nor any classifier's answer
+//! tests/simcal, and since session 17 tests/fullcells, tests/fullcal) was labelled a second time,
+//! from the same plots and the same LABELLING.md, by a second labeller who saw neither the first labeller's labels nor any classifier's answer
 //! (`labels-second.csv`; README, "Two labellers"). Both are helper agents of one kind with one
 //! brief, so their agreement says how firmly the definitions and the plots fix a label. The first
 //! labels stay the galleries' labels; the second say how far the eye agrees with itself, which

@@ -15,8 +15,6 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::{score, summary};
-
 fn dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fullcal"))
 }
@@ -31,7 +29,5 @@ fn every_full_calibration_signal_is_labelled_by_eye_and_classified_with_a_determ
 #[test]
 #[ignore = "fails: 54 of 87 (62.1 %) agree and 30 of 40 labels at confidence >= 0.9 are right (classifier 2.15; README 'Cell gallery at full fidelity')"]
 fn the_full_calibration_gallery_agrees_with_the_eye() {
-    let (agreement, sure) = summary(&score(&dir()));
-    assert!(agreement >= 0.9, "agreement {:.1} %", 100.0 * agreement);
-    assert!(sure >= 0.9, "labels at confidence >= 0.9 right {:.1} %", 100.0 * sure);
+    common::assert_the_target(&dir());
 }

@@ -16,8 +16,6 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::{score, summary};
-
 fn dir() -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fullcells"))
 }
@@ -32,7 +30,5 @@ fn every_full_cell_signal_is_labelled_by_eye_and_classified_with_a_determined_or
 #[test]
 #[ignore = "fails: 54 of 86 (62.8 %) agree and 34 of 39 labels at confidence >= 0.9 are right (classifier 2.15; README 'Cell gallery at full fidelity')"]
 fn the_full_figures_labels_agree_with_the_eye_and_keep_their_confidence() {
-    let (agreement, sure) = summary(&score(&dir()));
-    assert!(agreement >= 0.9, "agreement {:.1} %", 100.0 * agreement);
-    assert!(sure >= 0.9, "labels at confidence >= 0.9 right {:.1} %", 100.0 * sure);
+    common::assert_the_target(&dir());
 }

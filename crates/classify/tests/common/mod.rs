@@ -1,5 +1,5 @@
-//! What the two by-eye galleries (tests/gallery, tests/cells) share: reading a stored signal and
-//! the labels written by eye.
+//! What the by-eye galleries (tests/gallery, simcal, cells, fullcells, fullcal) share: reading a
+//! stored signal and the labels written by eye, and the cell galleries' scoring.
 
 use std::collections::BTreeMap;
 use std::io::Read;
@@ -83,7 +83,7 @@ pub fn both_labels(dir: &Path) -> Vec<(String, Region, Region)> {
     first.into_iter().map(|(id, a)| (id.clone(), a, second[&id])).collect()
 }
 
-/// One scored signal of a cell gallery (tests/cells, tests/fullcells).
+/// One scored signal of a cell gallery (tests/cells, tests/fullcells, tests/fullcal).
 #[allow(dead_code)] // only the cell galleries score through it
 pub struct Scored {
     pub id: String,
@@ -140,6 +140,15 @@ pub fn summary(scored: &[Scored]) -> (f64, f64) {
     let wrong: Vec<_> = sure.iter().filter(|s| s.region != s.eye).map(|s| s.id.as_str()).collect();
     println!("confident and wrong: {}", wrong.join(" "));
     (agree as f64 / scored.len() as f64, sure_right as f64 / sure.len().max(1) as f64)
+}
+
+/// The classifier issue's gallery target (90 %) and the confidence's promise (labels said with
+/// confidence ≥ 0.9 right at least 9 times in 10) on the cell gallery in `dir`.
+#[allow(dead_code)] // the cell galleries' target tests
+pub fn assert_the_target(dir: &Path) {
+    let (agreement, sure) = summary(&score(dir));
+    assert!(agreement >= 0.9, "agreement {:.1} %", 100.0 * agreement);
+    assert!(sure >= 0.9, "labels at confidence >= 0.9 right {:.1} %", 100.0 * sure);
 }
 
 /// Every labelled signal of the gallery in `dir` (at least `at_least` of them) is read and gets a

@@ -123,23 +123,19 @@ pub fn load_plan(sweep: &str, grid: &GridArgs) -> Result<SweepPlan, Failure> {
 pub fn load_plan_under(sweep: &str, grid: &GridArgs, preset: Option<&str>) -> Result<SweepPlan, Failure> {
     let path = Path::new(sweep);
     let builtin = BUILTIN.iter().find(|(n, _)| *n == sweep);
+    let names = || BUILTIN.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ");
     let (mut file, origin) = match builtin {
         Some((n, text)) if !path.is_file() => {
             (SweepFile::from_str(text, &format!("built-in sweep {n}")).map_err(input_error)?, format!("built-in sweep {n}"))
         }
         _ if path.is_dir() => {
-            let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
             return Err(input_error(anyhow!(
                 "{sweep}: a folder, not a sweep file (a TOML file such as sweeps/fig1.toml) nor a built-in sweep; built-in: {}",
-                names.join(", ")
+                names()
             )));
         }
         _ if !path.exists() => {
-            let names: Vec<&str> = BUILTIN.iter().map(|(n, _)| *n).collect();
-            return Err(input_error(anyhow!(
-                "{sweep}: no such sweep file, and not a built-in sweep; built-in: {}",
-                names.join(", ")
-            )));
+            return Err(input_error(anyhow!("{sweep}: no such sweep file, and not a built-in sweep; built-in: {}", names())));
         }
         _ => (SweepFile::from_path(path).map_err(input_error)?, sweep.to_string()),
     };
